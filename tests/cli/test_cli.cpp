@@ -1,0 +1,60 @@
+#include <gtest/gtest.h>
+
+#include "cli_runner.h"
+
+namespace agrivo::test {
+namespace {
+const std::string kExample = (sourceDir() / "examples" / "data").string();
+}
+
+TEST(Cli, TopLevelHelpListsCommands) {
+  const CliResult r = runCli("--help");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  for (const char* cmd : {"eval", "info"}) EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd;
+}
+
+TEST(Cli, EverySubcommandHasHelp) {
+  for (const char* cmd : {"eval", "info"}) {
+    const CliResult r = runCli(std::string(cmd) + " --help");
+    EXPECT_EQ(r.exit_code, 0) << cmd << ": " << r.err;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << cmd << ": " << r.out;
+  }
+}
+
+TEST(Cli, UsageErrorsExitWithTwo) {
+  EXPECT_EQ(runCli("").exit_code, 2);
+  EXPECT_EQ(runCli("no-such-command").exit_code, 2);
+  EXPECT_EQ(runCli("eval --no-such-flag a b").exit_code, 2);
+  EXPECT_EQ(runCli("eval").exit_code, 2);  // missing positional arguments
+}
+
+TEST(Cli, MissingFileExitsWithOneAndNamesIt) {
+  const CliResult r = runCli("eval /nonexistent/gt.tum '" + kExample + "/aisle_est.tum'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("/nonexistent/gt.tum"), std::string::npos) << r.err;
+}
+
+TEST(Cli, MalformedTrajectoryNamesFileAndLine) {
+  const auto dir = scratchDir("cli_malformed");
+  {
+    std::ofstream f(dir / "bad.tum");
+    f << "# header\n0.0 0 0 0 0 0 0 1\n0.1 0 0 zero 0 0 0 1\n";
+  }
+  const CliResult r = runCli("eval '" + (dir / "bad.tum").string() + "' '" + kExample + "/aisle_est.tum'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("bad.tum:3"), std::string::npos) << r.err;
+}
+
+TEST(Cli, EvalOnBundledExample) {
+  const CliResult r = runCli("eval '" + kExample + "/aisle_gt.tum' '" + kExample + "/aisle_est.tum' --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"end_point_error"), std::string::npos) << r.out;
+}
+
+TEST(Cli, VersionFlag) {
+  const CliResult r = runCli("--version");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("agrivo"), std::string::npos);
+}
+
+}  // namespace agrivo::test
