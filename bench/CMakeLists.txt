@@ -8,3 +8,5 @@ function(agrivo_add_bench name)
 endfunction()
 
 agrivo_add_bench(bench_geometry SOURCES bench_geometry.cpp DEPS agrivo::geometry)
+agrivo_add_bench(bench_material SOURCES bench_material.cpp DEPS agrivo::sim)
+agrivo_add_bench(bench_render SOURCES bench_render.cpp DEPS agrivo::sim)

@@ -48,7 +48,8 @@ TEST(Cli, MalformedTrajectoryNamesFileAndLine) {
 TEST(Cli, EvalOnBundledExample) {
   const CliResult r = runCli("eval '" + kExample + "/aisle_gt.tum' '" + kExample + "/aisle_est.tum' --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("\"end_point_error"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"endpoint\""), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"position_error_percent\""), std::string::npos) << r.out;
 }
 
 TEST(Cli, VersionFlag) {

@@ -1,0 +1,140 @@
+#include "agrivo/sim/material_noise.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "agrivo/core/check.h"
+
+namespace agrivo::sim {
+namespace {
+
+// Integral of K(u) = 1 - 3u^2 + 2|u|^3 from -1 to u (0 below -1, 1 above 1).
+double kernelIntegral(double u) {
+  if (u <= -1.0) return 0.0;
+  if (u >= 1.0) return 1.0;
+  const double a = std::abs(u);
+  const double part = a - a * a * a + 0.5 * a * a * a * a;
+  return u >= 0.0 ? 0.5 + part : 0.5 - part;
+}
+
+double kernel(double u) {
+  const double a = std::abs(u);
+  return a >= 1.0 ? 0.0 : 1.0 - 3.0 * a * a + 2.0 * a * a * a;
+}
+
+// The lattice weights of one texel along one axis: lattice indices first..first+count-1.
+struct AxisWeights {
+  std::int64_t first = 0;
+  int count = 0;
+  double w[16] = {};
+};
+
+// Texel [c - h, c + h] in lattice units (h = half width in lattice units).
+AxisWeights axisWeights(double c, double h) {
+  AxisWeights aw;
+  const double lo = c - h;
+  const double hi = c + h;
+  // Lattice point i contributes when the kernel support (i - 1, i + 1) meets [lo, hi].
+  aw.first = static_cast<std::int64_t>(std::floor(lo - 1.0)) + 1;
+  const std::int64_t last = static_cast<std::int64_t>(std::ceil(hi + 1.0)) - 1;
+  aw.count = static_cast<int>(std::min<std::int64_t>(last - aw.first + 1, 16));
+  const double width = hi - lo;
+  for (int k = 0; k < aw.count; ++k) {
+    const double i = static_cast<double>(aw.first + k);
+    if (width < 1e-6) {
+      aw.w[k] = kernel(c - i);  // a point sample: the limit of the box average
+    } else {
+      aw.w[k] = (kernelIntegral(hi - i) - kernelIntegral(lo - i)) / width;
+    }
+  }
+  return aw;
+}
+
+}  // namespace
+
+double FbmParams::bound() const {
+  double sum = 0.0;
+  double a = std::abs(amplitude);
+  for (int k = 0; k < octaves; ++k) {
+    sum += a;
+    a *= std::abs(gain);
+  }
+  return sum;
+}
+
+double FbmParams::finestWavelength() const {
+  const double finest = wavelength_m / std::pow(lacunarity, std::max(0, octaves - 1));
+  return finest * std::min(1.0, aspect);
+}
+
+bool FbmParams::valid() const {
+  return wavelength_m > 0.0 && octaves >= 0 && octaves <= 24 && lacunarity > 1.0 && aspect > 0.0 &&
+         std::isfinite(amplitude) && std::isfinite(gain);
+}
+
+void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
+            std::uint64_t stream, float* out) {
+  AGRIVO_CHECK(params.valid(), "invalid FbmParams");
+  AGRIVO_CHECK(req.n > 0 && req.texel_m > 0.0, "invalid TileRequest");
+  const int n = req.n;
+  double lx = params.wavelength_m;
+  double amp = params.amplitude;
+  std::vector<AxisWeights> wx(static_cast<std::size_t>(n));
+  std::vector<AxisWeights> wy(static_cast<std::size_t>(n));
+  std::vector<float> grid;
+  for (int oct = 0; oct < params.octaves; ++oct, lx /= params.lacunarity, amp *= params.gain) {
+    const double ly = lx * params.aspect;
+    if (std::min(lx, ly) < kFbmDropRatio * req.texel_m) break;  // finer octaves only shrink
+    const std::uint64_t oseed = mix64(seed ^ mix64(stream * 131 + static_cast<std::uint64_t>(oct)));
+    // A per-octave lattice offset (in lattice units) so octaves do not share grid lines.
+    const double offx = hashToUnit(mix64(oseed + 1)) * 1000.0;
+    const double offy = hashToUnit(mix64(oseed + 2)) * 1000.0;
+    const double hx = 0.5 * req.texel_m / lx;
+    const double hy = 0.5 * req.texel_m / ly;
+    for (int i = 0; i < n; ++i) {
+      wx[static_cast<std::size_t>(i)] =
+          axisWeights((req.x0 + (i + 0.5) * req.texel_m) / lx + offx, hx);
+    }
+    for (int j = 0; j < n; ++j) {
+      wy[static_cast<std::size_t>(j)] =
+          axisWeights((req.y0 + (j + 0.5) * req.texel_m) / ly + offy, hy);
+    }
+    // Cache the lattice values the tile touches.
+    const std::int64_t gx0 = wx.front().first;
+    const std::int64_t gy0 = wy.front().first;
+    const std::int64_t gnx = wx.back().first + wx.back().count - gx0;
+    const std::int64_t gny = wy.back().first + wy.back().count - gy0;
+    grid.resize(static_cast<std::size_t>(gnx * gny));
+    for (std::int64_t b = 0; b < gny; ++b) {
+      for (std::int64_t a = 0; a < gnx; ++a) {
+        grid[static_cast<std::size_t>(b * gnx + a)] =
+            static_cast<float>(2.0 * hashToUnit(hash2(oseed, gx0 + a, gy0 + b)) - 1.0);
+      }
+    }
+    const float famp = static_cast<float>(amp);
+    for (int j = 0; j < n; ++j) {
+      const AxisWeights& ay = wy[static_cast<std::size_t>(j)];
+      float* row = out + static_cast<std::ptrdiff_t>(j) * n;
+      for (int i = 0; i < n; ++i) {
+        const AxisWeights& ax = wx[static_cast<std::size_t>(i)];
+        double sum = 0.0;
+        for (int q = 0; q < ay.count; ++q) {
+          const float* g = grid.data() + (ay.first + q - gy0) * gnx + (ax.first - gx0);
+          double s = 0.0;
+          for (int p = 0; p < ax.count; ++p) s += ax.w[p] * static_cast<double>(g[p]);
+          sum += ay.w[q] * s;
+        }
+        row[i] += famp * static_cast<float>(sum);
+      }
+    }
+  }
+}
+
+std::vector<float> fbmTile(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
+                           std::uint64_t stream) {
+  std::vector<float> out(static_cast<std::size_t>(req.n) * static_cast<std::size_t>(req.n), 0.0f);
+  addFbm(req, params, seed, stream, out.data());
+  return out;
+}
+
+}  // namespace agrivo::sim

@@ -1,0 +1,358 @@
+#include "agrivo/sim/renderer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <atomic>
+#include <thread>
+
+#include "agrivo/core/check.h"
+#include "agrivo/core/error.h"
+
+namespace agrivo::sim {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double smoothstep(double e0, double e1, double x) {
+  const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
+  return t * t * (3.0 - 2.0 * t);
+}
+
+// Slab test: entry distance of the ray into the box, or +inf.
+double intersectBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& lo,
+                    const Eigen::Vector3d& hi, int* axis) {
+  double t0 = 0.0, t1 = kInf;
+  int entry_axis = -1;
+  for (int a = 0; a < 3; ++a) {
+    if (std::fabs(d[a]) < 1e-15) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return kInf;
+      continue;
+    }
+    double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    if (ta > t0) {
+      t0 = ta;
+      entry_axis = a;
+    }
+    t1 = std::min(t1, tb);
+    if (t0 > t1) return kInf;
+  }
+  if (entry_axis < 0) return kInf;  // origin inside the box
+  *axis = entry_axis;
+  return t0;
+}
+
+}  // namespace
+
+bool RenderOptions::Check(std::string* why) const {
+  auto fail = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (supersampling < 1 || supersampling > 8) return fail("supersampling must be in [1, 8]");
+  if (threads < 1 || threads > 256) return fail("threads must be in [1, 256]");
+  if (!(march_step_texels > 0.0) || !(march_step_pixels > 0.0)) return fail("march steps must be > 0");
+  if (refine_iterations < 1 || refine_iterations > 64) return fail("refine_iterations must be in [1, 64]");
+  return true;
+}
+
+Renderer::Renderer(std::shared_ptr<const Scene> scene, Camera camera, SE3d T_BS, RenderOptions options)
+    : scene_(std::move(scene)), camera_(std::move(camera)), T_BS_(T_BS), options_(options) {
+  AGRIVO_CHECK(scene_ && scene_->ground, "Renderer needs a scene with a ground terrain");
+  std::string why;
+  if (!camera_.isValid(&why)) throw InvalidArgument("Renderer: invalid camera: " + why);
+  if (!options_.Check(&why)) throw InvalidArgument("RenderOptions: " + why);
+
+  const int ss = options_.supersampling;
+  const int W = camera_.width, H = camera_.height;
+  rays_s_.resize(static_cast<std::size_t>(W) * H * ss * ss);
+  pixel_angle_.resize(static_cast<std::size_t>(W) * H);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::size_t k = 0;
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      for (int sy = 0; sy < ss; ++sy) {
+        for (int sx = 0; sx < ss; ++sx, ++k) {
+          const Eigen::Vector2d uv(u - 0.5 + (sx + 0.5) / ss, v - 0.5 + (sy + 0.5) / ss);
+          Eigen::Vector3d ray;
+          if (camera_.unproject(uv, &ray))
+            rays_s_[k] = ray.cast<float>();
+          else
+            rays_s_[k] = Eigen::Vector3f(nan, nan, nan);
+        }
+      }
+      // Angle of one sub-sample: from the rays of the pixel's neighbours in u.
+      Eigen::Vector3d r0, r1;
+      const bool ok = camera_.unproject({u - 0.5, v + 0.0}, &r0) && camera_.unproject({u + 0.5, v + 0.0}, &r1);
+      const double ang = ok ? std::acos(std::clamp(r0.dot(r1), -1.0, 1.0)) : 1.0 / camera_.fx;
+      pixel_angle_[static_cast<std::size_t>(v) * W + u] = static_cast<float>(ang / ss);
+    }
+  }
+}
+
+RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, TimeNs t_ns,
+                         double pixel_angle) const {
+  Terrain::Sampler sampler(*scene_->ground);
+  return castRay(o, d, t_ns, pixel_angle, sampler);
+}
+
+RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, TimeNs t_ns,
+                         double pixel_angle, Terrain::Sampler& sampler) const {
+  const Scene& sc = *scene_;
+  const Terrain& ground = *sc.ground;
+  RayHit hit;
+  double best = sc.max_range_m;
+
+  // Boxes (benches, objects).
+  for (std::size_t b = 0; b < sc.boxes.size(); ++b) {
+    const BoxObject& box = sc.boxes[b];
+    const Eigen::Vector3d shift = box.velocity_w * nsToSeconds(t_ns - box.t_ref_ns);
+    int axis = -1;
+    const double t = intersectBox(o, d, box.min_w + shift, box.max_w + shift, &axis);
+    if (t < best) {
+      best = t;
+      hit.what = RayHit::What::kBox;
+      hit.box = static_cast<int>(b);
+    }
+  }
+
+  // Ground.
+  if (d.z() < -1e-12) {
+    const double hmax = ground.maxHeight(), hmin = ground.minHeight();
+    if (ground.isFlat()) {
+      const double t = (ground.flatHeight() - o.z()) / d.z();
+      if (t > 0.0 && t < best) {
+        best = t;
+        hit.what = RayHit::What::kGround;
+      }
+    } else {
+      const double t_enter = std::max(0.0, (hmax - o.z()) / d.z());
+      const double t_exit = std::min(best, (hmin - o.z()) / d.z());
+      if (t_enter < t_exit) {
+        const double dxy = std::hypot(d.x(), d.y());
+        auto f = [&](double t, int level) {
+          const Eigen::Vector3d p = o + t * d;
+          return p.z() - static_cast<double>(sampler.height(p.x(), p.y(), level));
+        };
+        double t_prev = t_enter;
+        int level = static_cast<int>(std::floor(sampler.levelFor(t_prev * pixel_angle)));
+        double f_prev = f(t_prev, level);
+        double t_hit = -1.0;
+        if (f_prev <= 0.0) {
+          t_hit = t_prev;  // starts inside (camera below the highest relief)
+        } else {
+          while (t_prev < t_exit) {
+            // Footprint of a sub-sample on the ground, stretched along the ray's direction
+            // at grazing incidence (rays at a low elevation sweep the ground fast).
+            const double footprint = t_prev * pixel_angle;
+            const double stretch = 1.0 / std::max(-d.z(), 0.05);
+            const double step_m = std::max(options_.march_step_texels * ground.finestTexel(),
+                                           options_.march_step_pixels * footprint * stretch);
+            // Height at the albedo's level: finer relief than a sub-sample is not seen.
+            level = static_cast<int>(std::floor(sampler.levelFor(footprint)));
+            const double dt = dxy > 1e-9 ? step_m / dxy : t_exit - t_prev;
+            const double t_next = std::min(t_exit, t_prev + std::max(dt, 1e-6));
+            const double f_next = f(t_next, level);
+            if (f_next <= 0.0) {
+              // Refine in [t_prev, t_next] (Illinois false position).
+              double a = t_prev, fa = f_prev, b = t_next, fb = f_next;
+              int side = 0;
+              for (int i = 0; i < options_.refine_iterations; ++i) {
+                const double c = (fa - fb) != 0.0 ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
+                const double fc = f(c, level);
+                if (fc > 0.0) {
+                  a = c;
+                  fa = fc;
+                  if (side == -1) fb *= 0.5;
+                  side = -1;
+                } else {
+                  b = c;
+                  fb = fc;
+                  if (side == 1) fa *= 0.5;
+                  side = 1;
+                }
+              }
+              t_hit = fa - fb != 0.0 ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
+              break;
+            }
+            t_prev = t_next;
+            f_prev = f_next;
+          }
+        }
+        if (t_hit >= 0.0 && t_hit < best) {
+          best = t_hit;
+          hit.what = RayHit::What::kGround;
+          hit.box = -1;
+        }
+      }
+    }
+  }
+  if (hit.what != RayHit::What::kNothing) {
+    hit.range = best;
+    hit.p_w = o + best * d;
+  }
+  return hit;
+}
+
+void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out) const {
+  const Scene& sc = *scene_;
+  const Terrain& ground = *sc.ground;
+  const SE3d T_w_s = T_w_b * T_BS_;
+  const Eigen::Matrix3d R = T_w_s.rotation();
+  const Eigen::Vector3d o = T_w_s.translation();
+  const Eigen::Vector3d to_sun = sc.light.to_sun_w.normalized();
+  const int ss = options_.supersampling;
+  const int W = camera_.width;
+  const double inv_n = 1.0 / (ss * ss);
+  const bool flat = ground.isFlat() && sc.boxes.empty();
+  const double h0 = ground.flatHeight();
+  Terrain::Sampler sampler(ground);
+
+  // Shadow casters in the world frame at this time.
+  struct Caster {
+    Eigen::Vector2d c;
+    Eigen::Matrix2d R_w_c;  // rectangle axes in the world
+    Eigen::Vector2d half;
+    double height, transmittance, penumbra;
+  };
+  std::vector<Caster> casters;
+  for (const ShadowCaster& s : sc.shadows) {
+    const double dt = nsToSeconds(t_ns - s.t_ref_ns);
+    Eigen::Vector2d c = s.centre + s.velocity * dt;
+    Eigen::Matrix2d Rc;
+    Rc << std::cos(s.yaw), -std::sin(s.yaw), std::sin(s.yaw), std::cos(s.yaw);
+    if (s.frame == ShadowCaster::Frame::kBody) {
+      const Eigen::Matrix3d Rb = T_w_b.rotation();
+      const Eigen::Vector3d cw = T_w_b * Eigen::Vector3d(c.x(), c.y(), 0.0);
+      c = cw.head<2>();
+      const double yaw_b = T_w_b.yaw();
+      Eigen::Matrix2d Rb2;
+      Rb2 << std::cos(yaw_b), -std::sin(yaw_b), std::sin(yaw_b), std::cos(yaw_b);
+      Rc = Rb2 * Rc;
+      (void)Rb;
+    }
+    casters.push_back({c, Rc, s.half_size, s.height_m, s.transmittance, s.penumbra_m});
+  }
+  auto sunVisibility = [&](const Eigen::Vector3d& p) {
+    double vis = 1.0;
+    if (to_sun.z() <= 1e-6) return vis;
+    for (const Caster& c : casters) {
+      const double s = (c.height - p.z()) / to_sun.z();
+      if (s <= 0.0) continue;
+      const Eigen::Vector2d q = c.R_w_c.transpose() * (p.head<2>() + s * to_sun.head<2>() - c.c);
+      // Signed distance outside the rectangle (negative inside).
+      const Eigen::Vector2d e = q.cwiseAbs() - c.half;
+      const double outside = Eigen::Vector2d(std::max(e.x(), 0.0), std::max(e.y(), 0.0)).norm() +
+                             std::min(std::max(e.x(), e.y()), 0.0);
+      const double cover = 1.0 - smoothstep(-0.5 * c.penumbra, 0.5 * c.penumbra, outside);
+      vis *= 1.0 - (1.0 - c.transmittance) * cover;
+    }
+    return vis;
+  };
+  const double flat_irradiance = sc.light.ambient + sc.light.sun * std::max(0.0, to_sun.z());
+
+  for (int v = row0; v < row1; ++v) {
+    float* dst = out.ptr<float>(v);
+    for (int u = 0; u < W; ++u) {
+      const std::size_t pix = static_cast<std::size_t>(v) * W + u;
+      const double pixel_angle = pixel_angle_[pix];
+      const Eigen::Vector3f* rays = &rays_s_[pix * ss * ss];
+      double sum = 0.0;
+      for (int k = 0; k < ss * ss; ++k) {
+        const Eigen::Vector3f& r = rays[k];
+        if (std::isnan(r.z())) continue;  // outside the lens model: black
+        const Eigen::Vector3d d = R * r.cast<double>();
+        if (flat) {
+          // Fast path: flat ground, no boxes.
+          if (d.z() >= -1e-12) {
+            sum += sc.light.sky;
+            continue;
+          }
+          const double t = (h0 - o.z()) / d.z();
+          if (t <= 0.0 || t > sc.max_range_m) {
+            sum += sc.light.sky;
+            continue;
+          }
+          const double px = o.x() + t * d.x(), py = o.y() + t * d.y();
+          const double cos_inc = -d.z();
+          const double footprint = t * pixel_angle / std::sqrt(std::max(cos_inc, 1e-3));
+          const double a = sampler.albedo(px, py, footprint);
+          const double irr = casters.empty() ? flat_irradiance
+                                             : sc.light.ambient + sc.light.sun * std::max(0.0, to_sun.z()) *
+                                                                      sunVisibility({px, py, h0});
+          sum += a * irr;
+          continue;
+        }
+        const RayHit hit = castRay(o, d, t_ns, pixel_angle, sampler);
+        if (hit.what == RayHit::What::kNothing) {
+          sum += sc.light.sky;
+          continue;
+        }
+        const Eigen::Vector3d& p = hit.p_w;
+        Eigen::Vector3d n;
+        double albedo;
+        if (hit.what == RayHit::What::kGround) {
+          const double cos0 = std::max(-d.z(), 1e-3);
+          const double footprint = hit.range * pixel_angle / std::sqrt(cos0);
+          n = sampler.normal(p.x(), p.y(), std::max(footprint, ground.finestTexel()));
+          const double cos_inc = std::max(std::fabs(n.dot(d)), 1e-3);
+          albedo = sampler.albedo(p.x(), p.y(), hit.range * pixel_angle / std::sqrt(cos_inc));
+        } else {
+          const BoxObject& box = sc.boxes[static_cast<std::size_t>(hit.box)];
+          const Eigen::Vector3d shift = box.velocity_w * nsToSeconds(t_ns - box.t_ref_ns);
+          const Eigen::Vector3d lo = box.min_w + shift, hi = box.max_w + shift;
+          // Face normal: the axis whose face the point lies on.
+          int axis = 0;
+          double best = kInf;
+          for (int a = 0; a < 3; ++a) {
+            const double dl = std::fabs(p[a] - lo[a]), dh = std::fabs(p[a] - hi[a]);
+            if (dl < best) { best = dl; axis = a; n = Eigen::Vector3d::Zero(); n[a] = -1.0; }
+            if (dh < best) { best = dh; axis = a; n = Eigen::Vector3d::Zero(); n[a] = 1.0; }
+          }
+          albedo = box.albedo;
+          if (box.texture) {
+            Terrain::Sampler face(*box.texture);  // rare: benches only
+            const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+            const double cos_inc = std::max(std::fabs(n.dot(d)), 1e-3);
+            albedo *= static_cast<double>(face.albedo(p[a1] - lo[a1], p[a2] - lo[a2] + 17.0 * axis, hit.range * pixel_angle / std::sqrt(cos_inc)));
+          }
+        }
+        const double irr = sc.light.ambient + sc.light.sun * std::max(0.0, n.dot(to_sun)) * sunVisibility(p);
+        sum += albedo * irr;
+      }
+      dst[u] = static_cast<float>(sum * inv_n);
+    }
+  }
+}
+
+cv::Mat Renderer::renderRadiance(const SE3d& T_w_b, TimeNs t_ns) const {
+  cv::Mat out(camera_.height, camera_.width, CV_32FC1, cv::Scalar(0));
+  const int threads = std::min(options_.threads, camera_.height);
+  if (threads <= 1) {
+    renderRows(T_w_b, t_ns, 0, camera_.height, out);
+    return out;
+  }
+  std::vector<std::thread> pool;
+  // Interleaved bands of rows balance the load (the horizon is cheap, the near ground not).
+  const int band = 16;
+  std::atomic<int> next{0};
+  for (int i = 0; i < threads; ++i) {
+    pool.emplace_back([&] {
+      for (int b = next.fetch_add(1); b * band < camera_.height; b = next.fetch_add(1))
+        renderRows(T_w_b, t_ns, b * band, std::min(camera_.height, (b + 1) * band), out);
+    });
+  }
+  for (auto& t : pool) t.join();
+  return out;
+}
+
+cv::Mat Renderer::renderRadianceBlurred(const std::vector<SE3d>& T_w_b, const std::vector<TimeNs>& t_ns) const {
+  AGRIVO_CHECK(!T_w_b.empty() && T_w_b.size() == t_ns.size(), "one time stamp per pose");
+  cv::Mat acc = renderRadiance(T_w_b[0], t_ns[0]);
+  for (std::size_t i = 1; i < T_w_b.size(); ++i) acc += renderRadiance(T_w_b[i], t_ns[i]);
+  acc *= 1.0 / static_cast<double>(T_w_b.size());
+  return acc;
+}
+
+}  // namespace agrivo::sim

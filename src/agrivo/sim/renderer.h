@@ -1,0 +1,75 @@
+#pragma once
+// Ray-casting renderer of a Scene for a calibrated camera (any model of camera/) mounted on
+// the vehicle at T_BS. Renders one frame for any body pose on demand: the closed-loop API.
+//
+// Per pixel, ss x ss sub-samples on a regular grid inside the pixel's square (pixel centre
+// convention of docs/conventions.md: pixel (u, v) covers [u-0.5, u+0.5] x [v-0.5, v+0.5]),
+// each a ray from the optical centre through the distorted sub-pixel position, intersected
+// with the terrain and the boxes; the texture is sampled with a footprint matched to the
+// sub-sample's size on the surface (mip-mapping). The pixel value is the mean radiance.
+
+#include <opencv2/core.hpp>
+#include <memory>
+#include <vector>
+
+#include "agrivo/camera/camera.h"
+#include "agrivo/geometry/se3.h"
+#include "agrivo/sim/scene.h"
+
+namespace agrivo::sim {
+
+struct RenderOptions {
+  int supersampling = 2;        ///< sub-samples per pixel along each axis (2: 2x2 = 4)
+  int threads = 1;              ///< threads for one frame (rows split between them)
+  double march_step_texels = 2.0;  ///< height-field ray march step, in finest texels ...
+  double march_step_pixels = 0.5;  ///< ... or in pixel footprints, whichever is larger
+  int refine_iterations = 8;    ///< secant / bisection steps after the march brackets a hit
+  bool Check(std::string* why) const;
+};
+
+/// What a ray hit (for tests and the ground-truth tools).
+struct RayHit {
+  enum class What { kNothing, kGround, kBox };
+  What what = What::kNothing;
+  Eigen::Vector3d p_w = Eigen::Vector3d::Zero();  ///< hit point (m)
+  double range = 0.0;                             ///< distance from the optical centre (m)
+  int box = -1;                                   ///< index of the box hit
+};
+
+class Renderer {
+ public:
+  Renderer(std::shared_ptr<const Scene> scene, Camera camera, SE3d T_BS, RenderOptions options = {});
+
+  const Camera& camera() const { return camera_; }
+  const SE3d& T_BS() const { return T_BS_; }
+  const RenderOptions& options() const { return options_; }
+  const Scene& scene() const { return *scene_; }
+
+  /// Linear radiance image (CV_32FC1, camera size) for the body at T_w_b at time t_ns
+  /// (t_ns moves boxes and shadows that move). Call Terrain::beginEpoch() between frames
+  /// to bound the tile cache (renderSequence-style callers do).
+  cv::Mat renderRadiance(const SE3d& T_w_b, TimeNs t_ns) const;
+
+  /// Mean of renderRadiance over several poses (motion blur over a shutter time).
+  cv::Mat renderRadianceBlurred(const std::vector<SE3d>& T_w_b, const std::vector<TimeNs>& t_ns) const;
+
+  /// Casts one ray (world frame, d unit) against the scene at time t_ns.
+  RayHit castRay(const Eigen::Vector3d& o_w, const Eigen::Vector3d& d_w, TimeNs t_ns,
+                 double pixel_angle = 0.0) const;
+
+ private:
+  RayHit castRay(const Eigen::Vector3d& o_w, const Eigen::Vector3d& d_w, TimeNs t_ns,
+                 double pixel_angle, Terrain::Sampler& sampler) const;
+  void renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out) const;
+
+  std::shared_ptr<const Scene> scene_;
+  Camera camera_;
+  SE3d T_BS_;
+  RenderOptions options_;
+  // Unit rays in the camera frame for each sub-sample, row-major over (v, u, sy, sx);
+  // invalid rays (outside the model's domain) have z = NaN.
+  std::vector<Eigen::Vector3f> rays_s_;
+  std::vector<float> pixel_angle_;  ///< angle subtended by one sub-sample (rad), per pixel
+};
+
+}  // namespace agrivo::sim

@@ -1,0 +1,2 @@
+agrivo_add_test(test_sim_render SOURCES test_renderer.cpp test_sensor.cpp
+                DEPS agrivo::sim opencv_imgproc opencv_video)

@@ -1,0 +1,45 @@
+#pragma once
+// Rigs and scenes shared by the renderer tests: the two seeds' cameras over analytic ground.
+#include <memory>
+
+#include "agrivo/camera/camera.h"
+#include "agrivo/camera/ground_plane.h"
+#include "agrivo/geometry/angles.h"
+#include "agrivo/sim/analytic_material.h"
+#include "agrivo/sim/renderer.h"
+
+namespace agrivo::sim::test {
+
+/// Seed 000's mono camera: 640x480, 0.9 m high, 0.2 m ahead of the turning centre, pitched
+/// 20 deg down; f = 535 px puts the ground 1.5 m ahead of the turning centre at row 380.
+inline Camera monoCamera() {
+  Camera c;
+  c.width = 640;
+  c.height = 480;
+  c.fx = c.fy = 535.0;
+  c.cx = 319.5;
+  c.cy = 239.5;
+  return c;
+}
+inline SE3d monoMount() { return cameraMountPose(0.2, 0.0, 0.9, deg2rad(20.0)); }
+
+/// Seed 001's downward camera: 640x480, 453 mm above the ground, f = 574 px.
+inline Camera downCamera() {
+  Camera c = monoCamera();
+  c.fx = c.fy = 574.0;
+  return c;
+}
+inline SE3d downMount(double y = 0.0) { return cameraMountPose(0.0, y, 0.453, kPi / 2); }
+
+inline std::shared_ptr<Scene> analyticScene(std::uint64_t seed, double relief_m = 0.0) {
+  AnalyticMaterialParams p = AnalyticMaterialParams::randomTexture(seed);
+  if (relief_m > 0.0) {
+    p.height_waves.push_back({{2 * kPi / 0.31, 2 * kPi / 0.57}, 0.5 * relief_m, 0.3});
+    p.height_waves.push_back({{-2 * kPi / 0.23, 2 * kPi / 0.41}, 0.5 * relief_m, 1.1});
+  }
+  auto scene = std::make_shared<Scene>();
+  scene->ground = std::make_shared<Terrain>(std::make_shared<AnalyticMaterial>(p));
+  return scene;
+}
+
+}  // namespace agrivo::sim::test

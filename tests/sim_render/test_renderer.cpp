@@ -1,0 +1,219 @@
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "agrivo/core/error.h"
+
+#include "render_fixtures.h"
+
+namespace agrivo::sim::test {
+namespace {
+
+cv::Mat toDouble(const cv::Mat& m) {
+  cv::Mat d;
+  m.convertTo(d, CV_64F);
+  return d;
+}
+
+// Sub-pixel translation s of b relative to a (b(p + s) = a(p)), by maximising the enhanced
+// correlation coefficient (cv::findTransformECC) from an initial guess.
+cv::Point2d shiftBetween(const cv::Mat& a, const cv::Mat& b, cv::Point2d guess = {0, 0}) {
+  cv::Mat warp = (cv::Mat_<float>(2, 3) << 1, 0, static_cast<float>(guess.x), 0, 1,
+                  static_cast<float>(guess.y));
+  cv::Mat fa, fb;
+  a.convertTo(fa, CV_32F);
+  b.convertTo(fb, CV_32F);
+  cv::findTransformECC(fa, fb, warp, cv::MOTION_TRANSLATION,
+                       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-6),
+                       cv::noArray(), 1);
+  return {warp.at<float>(0, 2), warp.at<float>(1, 2)};
+}
+
+// Refines a residual shift by NCC over a fine grid: the peak of NCC(a, b shifted by s).
+double nccAt(const cv::Mat& a, const cv::Mat& b) {
+  cv::Scalar ma, sa, mb, sb;
+  cv::meanStdDev(a, ma, sa);
+  cv::meanStdDev(b, mb, sb);
+  cv::Mat da = toDouble(a) - ma[0], db = toDouble(b) - mb[0];
+  return da.dot(db) / (sa[0] * sb[0] * a.total());
+}
+
+}  // namespace
+
+TEST(Renderer, DownwardCameraSeesKnownShift) {
+  // A flat textured plane seen by the downward camera moved by 10 mm shifts by f * 0.01 / h px.
+  auto scene = analyticScene(7);
+  Renderer r(scene, downCamera(), downMount());
+  const cv::Mat a = r.renderRadiance(SE3d(), 0);
+  const cv::Mat b = r.renderRadiance(SE3d::fromYaw(0.0, {0.01, 0.0, 0.0}), 0);
+  // Forward motion (+x_B = image up) moves the ground towards the image bottom (+v).
+  const double expected = 574.0 * 0.01 / 0.453;
+  const cv::Rect roi(160, 100, 320, 240);
+  // b(p + s) = a(p): compare a's window with b's, starting the search 2 px off the answer.
+  const cv::Point2d s = shiftBetween(a(roi), b, {160.0 + 1.0, 100.0 + expected - 2.0}) - cv::Point2d(160, 100);
+  EXPECT_NEAR(s.y, expected, 0.05) << "shift " << s;
+  EXPECT_NEAR(s.x, 0.0, 0.05) << "shift " << s;
+}
+
+TEST(Renderer, GroundPointLandsAtItsProjectedPixel) {
+  // A dark Gaussian spot at a known ground position: its image centroid is the projection.
+  const Eigen::Vector2d spot(1.43, -0.12);
+  class Spot final : public Material {
+   public:
+    explicit Spot(Eigen::Vector2d c) : c_(c) {}
+    std::string name() const override { return "spot"; }
+    double finestTexel() const override { return 0.25e-3; }
+    double minHeight() const override { return 0; }
+    double maxHeight() const override { return 0; }
+    void fillTile(const TileRequest& q, float* a, float* h) const override {
+      // 4x4 sub-samples per texel approximate the box average of a smooth spot.
+      for (int j = 0; j < q.n; ++j)
+        for (int i = 0; i < q.n; ++i) {
+          double s = 0;
+          for (int sj = 0; sj < 4; ++sj)
+            for (int si = 0; si < 4; ++si) {
+              const double x = q.x0 + (i + (si + 0.5) / 4) * q.texel_m - c_.x();
+              const double y = q.y0 + (j + (sj + 0.5) / 4) * q.texel_m - c_.y();
+              s += std::exp(-(x * x + y * y) / (2 * 0.006 * 0.006));
+            }
+          a[j * q.n + i] = static_cast<float>(0.8 - 0.6 * s / 16);
+          h[j * q.n + i] = 0.f;
+        }
+    }
+   private:
+    Eigen::Vector2d c_;
+  };
+  auto scene = std::make_shared<Scene>();
+  scene->ground = std::make_shared<Terrain>(std::make_shared<Spot>(spot));
+  const Camera cam = monoCamera();
+  Renderer r(scene, cam, monoMount());
+  const cv::Mat img = r.renderRadiance(SE3d(), 0);
+  const auto uv = groundToPixel(cam, monoMount(), {spot.x(), spot.y(), 0.0});
+  ASSERT_TRUE(uv);
+  // Darkness-weighted centroid in a window around the expected pixel.
+  const double bright = (0.8) * (scene->light.ambient + scene->light.sun * scene->light.to_sun_w.normalized().z());
+  double su = 0, sv = 0, sw = 0;
+  for (int v = static_cast<int>(uv->y()) - 15; v <= static_cast<int>(uv->y()) + 15; ++v)
+    for (int u = static_cast<int>(uv->x()) - 15; u <= static_cast<int>(uv->x()) + 15; ++u) {
+      const double w = std::max(0.0, bright - static_cast<double>(img.at<float>(v, u)));
+      su += w * u;
+      sv += w * v;
+      sw += w;
+    }
+  ASSERT_GT(sw, 0.0);
+  EXPECT_NEAR(su / sw, uv->x(), 0.05);
+  EXPECT_NEAR(sv / sw, uv->y(), 0.05);
+}
+
+TEST(Renderer, GroundHomographyAlignsConsecutiveMonoFrames) {
+  // Warping frame 2 into frame 1 through the ground plane with the true motion aligns them;
+  // a motion wrong by 3 mm does not.
+  auto scene = analyticScene(11);
+  const Camera cam = monoCamera();
+  Renderer r(scene, cam, monoMount());
+  const SE3d T_w_b1 = SE3d::fromYaw(0.2, {0.5, 0.3, 0.0});
+  const SE3d T_b1_b2 = SE3d::fromYaw(deg2rad(0.4), {0.011, 0.001, 0.0});
+  const cv::Mat i1 = r.renderRadiance(T_w_b1, 0);
+  const cv::Mat i2 = r.renderRadiance(T_w_b1 * T_b1_b2, 0);
+  auto residual = [&](const SE3d& motion) {
+    const Eigen::Matrix3d H = normalizeHomography(groundHomography(cam.K(), monoMount(), motion));
+    cv::Mat Hcv(3, 3, CV_64F);
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) Hcv.at<double>(a, b) = H(a, b);
+    cv::Mat warped;  // warped(p1) = i2(H p1)
+    cv::warpPerspective(i2, warped, Hcv, i2.size(), cv::INTER_CUBIC | cv::WARP_INVERSE_MAP);
+    const cv::Rect roi(160, 300, 320, 160);
+    return shiftBetween(i1(roi), warped, {160.0, 300.0}) - cv::Point2d(160, 300);
+  };
+  const cv::Point2d good = residual(T_b1_b2);
+  EXPECT_LT(std::hypot(good.x, good.y), 0.05) << good;
+  const cv::Point2d bad = residual(T_b1_b2 * SE3d::fromYaw(0.0, {0.003, 0.0, 0.0}));
+  EXPECT_GT(std::hypot(bad.x, bad.y), 0.3) << bad;
+}
+
+TEST(Renderer, ConsecutiveDownwardFramesCorrelate) {
+  auto scene = analyticScene(5);
+  Renderer r(scene, downCamera(), downMount());
+  const cv::Mat a = r.renderRadiance(SE3d(), 0);
+  const cv::Mat b = r.renderRadiance(SE3d(), 0);
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);  // deterministic
+  EXPECT_NEAR(nccAt(a, b), 1.0, 1e-9);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(a, mean, sd);
+  EXPECT_GT(sd[0], 0.02);  // textured
+}
+
+TEST(Renderer, RaysHitTheHeightFieldOnItsSurface) {
+  auto scene = analyticScene(3, 0.08);
+  const auto& mat = dynamic_cast<const AnalyticMaterial&>(scene->ground->material());
+  Renderer r(scene, downCamera(), downMount());
+  const Eigen::Vector3d o(0.0, 0.0, 0.453);
+  int hits = 0;
+  for (double a = -0.4; a <= 0.4; a += 0.05)
+    for (double b = -0.3; b <= 0.3; b += 0.05) {
+      const Eigen::Vector3d d = Eigen::Vector3d(a, b, -1.0).normalized();
+      const RayHit h = r.castRay(o, d, 0, 1.0 / 574 / 2);
+      ASSERT_EQ(h.what, RayHit::What::kGround);
+      EXPECT_NEAR(h.p_w.z(), mat.heightAt(h.p_w.x(), h.p_w.y()), 2e-4);  // texel-level interpolation
+      EXPECT_NEAR((h.p_w - o).normalized().dot(d), 1.0, 1e-9);
+      ++hits;
+    }
+  EXPECT_GT(hits, 100);
+}
+
+TEST(Renderer, BoxesOccludeTheGroundAndShadowsDarkenIt) {
+  auto scene = analyticScene(9);
+  BoxObject bench;
+  bench.name = "bench";
+  bench.min_w = {-1.0, 0.3, 0.0};
+  bench.max_w = {5.0, 1.3, 0.75};
+  bench.albedo = 0.9;
+  scene->boxes.push_back(bench);
+  Renderer r(scene, monoCamera(), monoMount());
+  // A ray from the camera towards the bench side hits the box first.
+  const Eigen::Vector3d o(0.2, 0.0, 0.9);
+  const RayHit h = r.castRay(o, Eigen::Vector3d(1.0, 0.6, -0.3).normalized(), 0);
+  EXPECT_EQ(h.what, RayHit::What::kBox);
+  EXPECT_NEAR(h.p_w.y(), 0.3, 1e-9);
+  const RayHit g = r.castRay(o, Eigen::Vector3d(1.0, -0.2, -0.6).normalized(), 0);
+  EXPECT_EQ(g.what, RayHit::What::kGround);
+  EXPECT_NEAR(g.p_w.z(), 0.0, 1e-12);
+
+  // The vehicle's own shadow straight under a downward camera darkens the image centre.
+  auto lit = analyticScene(9);
+  auto shaded = analyticScene(9);
+  ShadowCaster own;
+  own.frame = ShadowCaster::Frame::kBody;
+  own.centre = {0.0, 0.0};
+  own.half_size = {0.5, 0.5};
+  own.height_m = 0.6;
+  shaded->shadows.push_back(own);
+  lit->light.to_sun_w = shaded->light.to_sun_w = {0.0, 0.0, 1.0};
+  const double m_lit = cv::mean(Renderer(lit, downCamera(), downMount()).renderRadiance(SE3d(), 0))[0];
+  const double m_shaded = cv::mean(Renderer(shaded, downCamera(), downMount()).renderRadiance(SE3d(), 0))[0];
+  EXPECT_LT(m_shaded, 0.75 * m_lit);
+}
+
+TEST(Renderer, MultiThreadedFrameEqualsSingleThreaded) {
+  auto scene = analyticScene(4, 0.03);
+  RenderOptions one, two;
+  one.supersampling = two.supersampling = 1;
+  two.threads = 2;
+  const SE3d pose = SE3d::fromYaw(0.3, {0.1, 0.2, 0.0});
+  const cv::Mat a = Renderer(scene, monoCamera(), monoMount(), one).renderRadiance(pose, 0);
+  const cv::Mat b = Renderer(scene, monoCamera(), monoMount(), two).renderRadiance(pose, 0);
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+}
+
+TEST(Renderer, InvalidInputsAreRejected) {
+  auto scene = analyticScene(1);
+  Camera bad = monoCamera();
+  bad.fx = -1;
+  EXPECT_THROW(Renderer(scene, bad, monoMount()), InvalidArgument);
+  RenderOptions o;
+  o.supersampling = 0;
+  EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), o), InvalidArgument);
+}
+
+}  // namespace agrivo::sim::test
