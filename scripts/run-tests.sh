@@ -28,7 +28,10 @@ if [ "$SANITIZE" = 1 ]; then
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAGRIVO_WERROR=ON \
         -DAGRIVO_SANITIZE=ON -DAGRIVO_BUILD_BENCH=OFF
   cmake --build build-asan -j"$JOBS"
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
+  # GStreamer's plugin scan (OpenCV's video backend) leaks inside dlopen'ed plugins that
+  # LeakSanitizer cannot name; the video tests use OpenCV's FFmpeg backend under ASan.
+  OPENCV_VIDEOIO_PRIORITY_GSTREAMER=0 \
+  ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0:abort_on_error=1:strict_string_checks=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions="$ROOT/scripts/lsan.supp" \
     ctest --test-dir build-asan --output-on-failure -j"$JOBS" --timeout 1200

@@ -59,3 +59,39 @@ TEST(Cli, VersionFlag) {
 }
 
 }  // namespace agrivo::test
+
+namespace agrivo::test {
+
+TEST(CliInfo, SummarisesTheRealEurocFolder) {
+  const std::string seq = (sharedData() / "euroc-v101-still").string();
+  const CliResult r = runCli("info '" + seq + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("752x480"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("frames       20,"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("stereo"), std::string::npos) << r.out;
+  const CliResult j = runCli("info '" + seq + "' --json");
+  ASSERT_EQ(j.exit_code, 0) << j.err;
+  EXPECT_NE(j.out.find("\"frames\": 20"), std::string::npos) << j.out;
+  EXPECT_NE(j.out.find("\"stereo\": true"), std::string::npos) << j.out;
+}
+
+TEST(CliInfo, MissingSequenceExitsWithOne) {
+  const CliResult r = runCli("info /nonexistent/sequence");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("/nonexistent/sequence"), std::string::npos) << r.err;
+}
+
+TEST(CliInfo, NonIncreasingStampsNameFileAndLine) {
+  const auto dir = scratchDir("cli_info_stamps");
+  std::filesystem::create_directories(dir / "cam0" / "data");
+  std::filesystem::copy_file(sharedData() / "euroc-v101-still/mav0/cam0/sensor.yaml", dir / "cam0/sensor.yaml");
+  {
+    std::ofstream f(dir / "cam0/data.csv");
+    f << "#timestamp [ns],filename\n100,a.png\n200,b.png\n150,c.png\n";
+  }
+  const CliResult r = runCli("info '" + dir.string() + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("data.csv:4"), std::string::npos) << r.err;
+}
+
+}  // namespace agrivo::test

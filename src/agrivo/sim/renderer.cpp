@@ -129,33 +129,53 @@ RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Tim
     } else {
       const double t_enter = std::max(0.0, (hmax - o.z()) / d.z());
       const double t_exit = std::min(best, (hmin - o.z()) / d.z());
+      double t_hit = -1.0;
       if (t_enter < t_exit) {
         const double dxy = std::hypot(d.x(), d.y());
         auto f = [&](double t, int level) {
           const Eigen::Vector3d p = o + t * d;
           return p.z() - static_cast<double>(sampler.height(p.x(), p.y(), level));
         };
-        double t_prev = t_enter;
-        int level = static_cast<int>(std::floor(sampler.levelFor(t_prev * pixel_angle)));
-        double f_prev = f(t_prev, level);
-        double t_hit = -1.0;
-        if (f_prev <= 0.0) {
-          t_hit = t_prev;  // starts inside (camera below the highest relief)
-        } else {
-          while (t_prev < t_exit) {
-            // Footprint of a sub-sample on the ground, stretched along the ray's direction
-            // at grazing incidence (rays at a low elevation sweep the ground fast).
-            const double footprint = t_prev * pixel_angle;
-            const double stretch = 1.0 / std::max(-d.z(), 0.05);
-            const double step_m = std::max(options_.march_step_texels * ground.finestTexel(),
-                                           options_.march_step_pixels * footprint * stretch);
-            // Height at the albedo's level: finer relief than a sub-sample is not seen.
-            level = static_cast<int>(std::floor(sampler.levelFor(footprint)));
-            const double dt = dxy > 1e-9 ? step_m / dxy : t_exit - t_prev;
-            const double t_next = std::min(t_exit, t_prev + std::max(dt, 1e-6));
+        // March block by block: where the ray stays above a block's maximum height it skips
+        // the block; inside, it steps at a fraction of a texel or of the sub-sample's
+        // footprint (stretched along the ray at grazing incidence) until the ray passes
+        // below the surface, then refines the crossing by false position (Illinois).
+        const double stretch = 1.0 / std::max(-d.z(), 0.05);
+        double t = t_enter;
+        for (int guard = 0; guard < 100000 && t < t_exit && t_hit < 0.0; ++guard) {
+          const Eigen::Vector3d p = o + t * d;
+          const double footprint = t * pixel_angle;
+          const int level = static_cast<int>(std::floor(sampler.levelFor(footprint)));
+          double bx0, by0, bx1, by1;
+          const double bmax = sampler.blockMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
+          double t_leave = t_exit;
+          if (d.x() > 1e-15) t_leave = std::min(t_leave, t + (bx1 - p.x()) / d.x());
+          if (d.x() < -1e-15) t_leave = std::min(t_leave, t + (bx0 - p.x()) / d.x());
+          if (d.y() > 1e-15) t_leave = std::min(t_leave, t + (by1 - p.y()) / d.y());
+          if (d.y() < -1e-15) t_leave = std::min(t_leave, t + (by0 - p.y()) / d.y());
+          const double texel = (bx1 - bx0) / Terrain::kBlock;
+          const double nudge = dxy > 1e-12 ? 1e-4 * texel / dxy : 1e-9;
+          double t0 = t;
+          if (p.z() > bmax) {
+            const double t_below = (bmax - o.z()) / d.z();
+            if (t_below >= t_leave) {  // above everything in this block
+              t = t_leave + nudge;
+              continue;
+            }
+            t0 = t_below;
+          }
+          const double step_m = std::max(options_.march_step_texels * texel,
+                                         options_.march_step_pixels * footprint * stretch);
+          const double dt = dxy > 1e-12 ? step_m / dxy : t_leave - t0;
+          double t_prev = t0, f_prev = f(t_prev, level);
+          if (f_prev <= 0.0) {
+            t_hit = t_prev;  // starts below the surface (camera inside the relief)
+            break;
+          }
+          while (t_prev < t_leave) {
+            const double t_next = std::min(t_leave, t_prev + std::max(dt, 1e-9));
             const double f_next = f(t_next, level);
             if (f_next <= 0.0) {
-              // Refine in [t_prev, t_next] (Illinois false position).
               double a = t_prev, fa = f_prev, b = t_next, fb = f_next;
               int side = 0;
               for (int i = 0; i < options_.refine_iterations; ++i) {
@@ -179,7 +199,10 @@ RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Tim
             t_prev = t_next;
             f_prev = f_next;
           }
+          t = t_leave + nudge;
         }
+      }
+      {
         if (t_hit >= 0.0 && t_hit < best) {
           best = t_hit;
           hit.what = RayHit::What::kGround;

@@ -13,7 +13,8 @@ bool TerrainOptions::Check(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (tile_texels < 8 || tile_texels > 4096) return fail("tile_texels must be in [8, 4096]");
+  if (tile_texels < 8 || tile_texels > 4096 || (tile_texels & (tile_texels - 1)) != 0)
+    return fail("tile_texels must be a power of two in [8, 4096]");
   if (!(finest_texel_m >= 0.0) || !std::isfinite(finest_texel_m)) return fail("finest_texel_m must be >= 0");
   if (levels < 1 || levels > 24) return fail("levels must be in [1, 24]");
   if (max_tiles < 16) return fail("max_tiles must be >= 16");
@@ -35,6 +36,12 @@ Terrain::Terrain(MaterialPtr material, TerrainOptions options)
   if (!options_.Check(&why)) throw InvalidArgument("TerrainOptions: " + why);
   texel0_ = options_.finest_texel_m > 0.0 ? options_.finest_texel_m : material_->finestTexel();
   if (!(texel0_ > 0.0)) throw InvalidArgument("material '" + material_->name() + "' has no valid texel size");
+  min_h_ = material_->minHeight();
+  max_h_ = material_->maxHeight();
+  if (!(min_h_ <= max_h_) || !std::isfinite(min_h_) || !std::isfinite(max_h_))
+    throw InvalidArgument("material '" + material_->name() + "' has invalid height bounds");
+  flat_ = max_h_ - min_h_ <= options_.flat_relief_m;
+  flat_h_ = std::clamp(0.0, min_h_, max_h_);
 }
 
 void Terrain::beginEpoch() {
@@ -67,16 +74,29 @@ std::shared_ptr<const Terrain::Tile> Terrain::tile(int level, std::int64_t ix, s
   }
   // Generate outside the lock (another thread may generate the same tile: same values).
   const int n = options_.tile_texels;
+  const int m = n + 1;  // own texels plus the neighbours' first row and column
   auto t = std::make_shared<Tile>();
-  t->albedo.resize(static_cast<std::size_t>(n) * n);
-  t->height.resize(static_cast<std::size_t>(n) * n);
+  t->albedo.resize(static_cast<std::size_t>(m) * m);
+  t->height.resize(static_cast<std::size_t>(m) * m);
   const double texel = texel0_ * std::ldexp(1.0, level);
   TileRequest req;
   req.x0 = static_cast<double>(ix) * n * texel;
   req.y0 = static_cast<double>(iy) * n * texel;
   req.texel_m = texel;
-  req.n = n;
+  req.n = m;
   material_->fillTile(req, t->albedo.data(), t->height.data());
+  // Block maxima: a block's cells have lower corners k in [b*B, b*B + B) and read texels up
+  // to b*B + B, so the maximum runs over B + 1 texels in each direction.
+  const int nb = n / kBlock;
+  t->block_max.assign(static_cast<std::size_t>(nb) * nb, 0.f);
+  for (int bj = 0; bj < nb; ++bj)
+    for (int bi = 0; bi < nb; ++bi) {
+      float mx = -1e30f;
+      for (int j = bj * kBlock; j <= bj * kBlock + kBlock; ++j)
+        for (int i = bi * kBlock; i <= bi * kBlock + kBlock; ++i)
+          mx = std::max(mx, t->height[static_cast<std::size_t>(j) * m + i]);
+      t->block_max[static_cast<std::size_t>(bj) * nb + bi] = mx;
+    }
   t->last_epoch.store(epoch_.load());
   std::lock_guard<std::mutex> lock(mutex_);
   const auto [it, inserted] = tiles_.emplace(key, t);
@@ -85,9 +105,15 @@ std::shared_ptr<const Terrain::Tile> Terrain::tile(int level, std::int64_t ix, s
 
 // ---------------------------------------------------------------------------------------
 
-Terrain::Sampler::Sampler(const Terrain& terrain) : terrain_(terrain), slots_(256) {}
+Terrain::Sampler::Sampler(const Terrain& terrain) : terrain_(terrain), slots_(256) {
+  shift_ = 0;
+  while ((1 << shift_) < terrain.options_.tile_texels) ++shift_;
+  for (int l = 0; l < terrain.options_.levels; ++l)
+    inv_texel_.push_back(1.0 / (terrain.texel0_ * std::ldexp(1.0, l)));
+  last_.resize(static_cast<std::size_t>(terrain.options_.levels));
+}
 
-const Terrain::Tile& Terrain::Sampler::fetch(int level, std::int64_t ix, std::int64_t iy) {
+const Terrain::Tile& Terrain::Sampler::fetchSlow(int level, std::int64_t ix, std::int64_t iy) {
   const std::size_t h = (static_cast<std::size_t>(ix) * 73856093u ^ static_cast<std::size_t>(iy) * 19349663u ^
                          static_cast<std::size_t>(level) * 83492791u) & (slots_.size() - 1);
   Slot& s = slots_[h];
@@ -97,72 +123,26 @@ const Terrain::Tile& Terrain::Sampler::fetch(int level, std::int64_t ix, std::in
     s.ix = ix;
     s.iy = iy;
   }
+  last_[static_cast<std::size_t>(level)] = {ix, iy, s.tile.get()};
   return *s.tile;
-}
-
-double Terrain::Sampler::levelFor(double footprint_m) const {
-  const double l = std::log2(std::max(footprint_m, 1e-12) / terrain_.texel0_);
-  return std::clamp(l, 0.0, static_cast<double>(terrain_.options_.levels - 1));
-}
-
-float Terrain::Sampler::bilinear(int level, double x, double y, int channel) {
-  const int n = terrain_.options_.tile_texels;
-  const double texel = terrain_.texel0_ * std::ldexp(1.0, level);
-  // Texel centres at (i + 0.5) * texel: continuous texel coordinate minus 0.5.
-  const double gx = x / texel - 0.5, gy = y / texel - 0.5;
-  const double fx0 = std::floor(gx), fy0 = std::floor(gy);
-  const auto gi = static_cast<std::int64_t>(fx0), gj = static_cast<std::int64_t>(fy0);
-  const float ax = static_cast<float>(gx - fx0), ay = static_cast<float>(gy - fy0);
-  auto floordiv = [n](std::int64_t a) { return a >= 0 ? a / n : -((-a + n - 1) / n); };
-  const std::int64_t tx = floordiv(gi), ty = floordiv(gj);
-  const int li = static_cast<int>(gi - tx * n), lj = static_cast<int>(gj - ty * n);
-  float v00, v10, v01, v11;
-  if (li + 1 < n && lj + 1 < n) {  // fast path: all four texels in one tile
-    const Tile& t = fetch(level, tx, ty);
-    const float* d = channel == 0 ? t.albedo.data() : t.height.data();
-    const float* r0 = d + static_cast<std::size_t>(lj) * n + li;
-    v00 = r0[0];
-    v10 = r0[1];
-    v01 = r0[n];
-    v11 = r0[n + 1];
-  } else {
-    auto texelValue = [&](std::int64_t i, std::int64_t j) {
-      const std::int64_t ti = floordiv(i), tj = floordiv(j);
-      const Tile& t = fetch(level, ti, tj);
-      const std::size_t idx = static_cast<std::size_t>(j - tj * n) * n + static_cast<std::size_t>(i - ti * n);
-      return channel == 0 ? t.albedo[idx] : t.height[idx];
-    };
-    v00 = texelValue(gi, gj);
-    v10 = texelValue(gi + 1, gj);
-    v01 = texelValue(gi, gj + 1);
-    v11 = texelValue(gi + 1, gj + 1);
-  }
-  const float top = v00 + ax * (v10 - v00);
-  const float bot = v01 + ax * (v11 - v01);
-  return top + ay * (bot - top);
-}
-
-float Terrain::Sampler::albedo(double x, double y, double footprint_m) {
-  const double l = levelFor(footprint_m);
-  const int l0 = static_cast<int>(l);
-  const float a = static_cast<float>(l - l0);
-  const float v0 = bilinear(l0, x, y, 0);
-  if (a < 1e-3f || l0 + 1 >= terrain_.options_.levels) return v0;
-  const float v1 = bilinear(l0 + 1, x, y, 0);
-  return v0 + a * (v1 - v0);
-}
-
-float Terrain::Sampler::height(double x, double y, int level) {
-  if (terrain_.isFlat()) return static_cast<float>(terrain_.flatHeight());
-  return bilinear(level, x, y, 1);
 }
 
 Eigen::Vector3d Terrain::Sampler::normal(double x, double y, double scale_m) {
   if (terrain_.isFlat()) return Eigen::Vector3d::UnitZ();
   const int level = static_cast<int>(std::floor(levelFor(scale_m)));
-  const double h = std::max(scale_m, terrain_.texel0_ * std::ldexp(1.0, level));
-  const double dzdx = static_cast<double>(bilinear(level, x + h, y, 1) - bilinear(level, x - h, y, 1)) / (2.0 * h);
-  const double dzdy = static_cast<double>(bilinear(level, x, y + h, 1) - bilinear(level, x, y - h, 1)) / (2.0 * h);
+  // Gradient of the bilinear surface at (x, y): one cell, four texels.
+  const int n = terrain_.options_.tile_texels, stride = n + 1;
+  const double inv = inv_texel_[static_cast<std::size_t>(level)];
+  const double gx = x * inv - 0.5, gy = y * inv - 0.5;
+  const double fx0 = std::floor(gx), fy0 = std::floor(gy);
+  const auto gi = static_cast<std::int64_t>(fx0), gj = static_cast<std::int64_t>(fy0);
+  const double ax = gx - fx0, ay = gy - fy0;
+  const std::int64_t mask = n - 1;
+  const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
+  const float* r0 = t.height.data() + static_cast<std::size_t>(gj & mask) * stride + static_cast<std::size_t>(gi & mask);
+  const double v00 = r0[0], v10 = r0[1], v01 = r0[stride], v11 = r0[stride + 1];
+  const double dzdx = ((v10 - v00) * (1.0 - ay) + (v11 - v01) * ay) * inv;
+  const double dzdy = ((v01 - v00) * (1.0 - ax) + (v11 - v10) * ax) * inv;
   return Eigen::Vector3d(-dzdx, -dzdy, 1.0).normalized();
 }
 

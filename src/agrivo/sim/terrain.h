@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -20,23 +21,30 @@
 namespace agrivo::sim {
 
 struct TerrainOptions {
-  int tile_texels = 128;         ///< texels per tile side
+  int tile_texels = 128;         ///< texels per tile side (a power of two)
   double finest_texel_m = 0.0;   ///< texel size of level 0 (m); 0 = the material's finestTexel()
   int levels = 14;               ///< number of mip levels (level L texel = finest * 2^L)
   std::size_t max_tiles = 6000;  ///< cache size that triggers eviction of tiles unused lately
   int keep_epochs = 2;           ///< an evicted tile was unused for at least this many epochs
   /// Relief (max - min height) up to which the terrain is rendered as a plane at flatHeight():
-  /// 0.5 mm moves a point seen from 0.45 m by 0.1 % of its distance, far below what the
+  /// 1 mm moves a point seen from 0.45 m by 0.2 % of its distance, far below what the
   /// odometers resolve, and saves the ray march (tape, paint and dust have some relief).
-  double flat_relief_m = 0.5e-3;
+  double flat_relief_m = 1e-3;
   bool Check(std::string* why) const;
 };
 
 class Terrain {
  public:
+  /// Texels per side of a height block whose maximum is kept for skipping empty space in
+  /// the ray march.
+  static constexpr int kBlock = 8;
+  /// A tile stores (n + 1) x (n + 1) texels: its own n x n plus the first row and column of
+  /// its neighbours, so that every bilinear lookup inside the tile reads only this tile.
   struct Tile {
-    std::vector<float> albedo;  ///< n * n, index j * n + i
-    std::vector<float> height;  ///< n * n (m)
+    std::vector<float> albedo;     ///< (n + 1)^2, index j * (n + 1) + i
+    std::vector<float> height;     ///< (n + 1)^2 (m)
+    std::vector<float> block_max;  ///< (n / kBlock)^2: max height of the bilinear surface over
+                                   ///< the cells whose lower corner lies in the block (m)
     std::atomic<std::uint64_t> last_epoch{0};
   };
 
@@ -45,12 +53,12 @@ class Terrain {
   const Material& material() const { return *material_; }
   const TerrainOptions& options() const { return options_; }
   double finestTexel() const { return texel0_; }
-  double minHeight() const { return material_->minHeight(); }
-  double maxHeight() const { return material_->maxHeight(); }
+  double minHeight() const { return min_h_; }
+  double maxHeight() const { return max_h_; }
   /// True when the relief is at most options().flat_relief_m: rendered as a plane.
-  bool isFlat() const { return maxHeight() - minHeight() <= options_.flat_relief_m; }
+  bool isFlat() const { return flat_; }
   /// Height of that plane: the nominal ground level 0 clamped into [minHeight, maxHeight].
-  double flatHeight() const { return std::clamp(0.0, minHeight(), maxHeight()); }
+  double flatHeight() const { return flat_h_; }
 
   /// Marks the start of a new frame; evicts tiles unused for a while when the cache is full.
   /// Call between frames, not while another thread renders.
@@ -70,10 +78,14 @@ class Terrain {
     float albedo(double x, double y, double footprint_m);
     /// Height (m) by bilinear interpolation at a level (0 = finest).
     float height(double x, double y, int level = 0);
-    /// Unit surface normal (world, z up) from the height gradient at the given scale (m).
+    /// Unit surface normal (world, z up) from the height gradient of the bilinear cell
+    /// around (x, y) at the level matching scale_m (m).
     Eigen::Vector3d normal(double x, double y, double scale_m);
     /// Level whose texel best matches a footprint (fractional).
     double levelFor(double footprint_m) const;
+    /// Maximum height over the block of bilinear cells containing (x, y) at a level, and the
+    /// block's extent in world metres [x0, x1) x [y0, y1).
+    float blockMax(int level, double x, double y, double* x0, double* y0, double* x1, double* y1);
 
    private:
     struct Slot {
@@ -82,11 +94,20 @@ class Terrain {
       std::shared_ptr<const Tile> tile;
     };
     const Tile& fetch(int level, std::int64_t ix, std::int64_t iy);
+    const Tile& fetchSlow(int level, std::int64_t ix, std::int64_t iy);
     /// Bilinear sample of one channel (0 albedo, 1 height) at a level.
     float bilinear(int level, double x, double y, int channel);
 
     const Terrain& terrain_;
     std::vector<Slot> slots_;
+    int shift_ = 7;                  ///< log2(tile_texels)
+    // The last tile used at each level: consecutive samples nearly always hit it.
+    struct Last {
+      std::int64_t ix = 0, iy = 0;
+      const Tile* tile = nullptr;
+    };
+    std::vector<Last> last_;
+    std::vector<double> inv_texel_;  ///< 1 / texel size of each level
   };
 
  private:
@@ -102,9 +123,84 @@ class Terrain {
   MaterialPtr material_;
   TerrainOptions options_;
   double texel0_ = 1e-3;
+  double min_h_ = 0.0, max_h_ = 0.0, flat_h_ = 0.0;  // cached from the material
+  bool flat_ = true;
   mutable std::mutex mutex_;
   mutable std::unordered_map<Key, std::shared_ptr<Tile>, KeyHash> tiles_;
   std::atomic<std::uint64_t> epoch_{1};
 };
+
+// ---- hot path, inline ------------------------------------------------------------------
+
+inline const Terrain::Tile& Terrain::Sampler::fetch(int level, std::int64_t ix, std::int64_t iy) {
+  const Last& l = last_[static_cast<std::size_t>(level)];
+  if (l.tile && l.ix == ix && l.iy == iy) return *l.tile;
+  return fetchSlow(level, ix, iy);
+}
+
+inline double Terrain::Sampler::levelFor(double footprint_m) const {
+  // log2(footprint / texel0) with a piecewise-linear log2 (exact at powers of two, within
+  // 0.09 of a level between them): the level only sets the blend between mip levels, and a
+  // monotonic, continuous approximation keeps the filtering smooth at a tenth of the cost.
+  const double r = footprint_m * inv_texel_[0];
+  if (!(r > 1.0)) return 0.0;
+  int e = 0;
+  const double m = std::frexp(r, &e);  // r = m * 2^e, m in [0.5, 1)
+  const double l = (e - 1) + (2.0 * m - 1.0);
+  return std::min(l, static_cast<double>(terrain_.options_.levels - 1));
+}
+
+inline float Terrain::Sampler::bilinear(int level, double x, double y, int channel) {
+  const int n = terrain_.options_.tile_texels;
+  const int stride = n + 1;
+  const double inv = inv_texel_[static_cast<std::size_t>(level)];
+  // Texel centres at (i + 0.5) * texel: continuous texel coordinate minus 0.5.
+  const double gx = x * inv - 0.5, gy = y * inv - 0.5;
+  const double fx0 = std::floor(gx), fy0 = std::floor(gy);
+  const auto gi = static_cast<std::int64_t>(fx0), gj = static_cast<std::int64_t>(fy0);
+  const float ax = static_cast<float>(gx - fx0), ay = static_cast<float>(gy - fy0);
+  const std::int64_t mask = n - 1;
+  // Arithmetic shift: floor division by the tile size, also for negative coordinates.
+  const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
+  const float* d = channel == 0 ? t.albedo.data() : t.height.data();
+  const float* r0 = d + static_cast<std::size_t>(gj & mask) * stride + static_cast<std::size_t>(gi & mask);
+  const float top = r0[0] + ax * (r0[1] - r0[0]);
+  const float bot = r0[stride] + ax * (r0[stride + 1] - r0[stride]);
+  return top + ay * (bot - top);
+}
+
+inline float Terrain::Sampler::blockMax(int level, double x, double y, double* x0, double* y0,
+                                        double* x1, double* y1) {
+  const int n = terrain_.options_.tile_texels;
+  const double inv = inv_texel_[static_cast<std::size_t>(level)];
+  const auto gi = static_cast<std::int64_t>(std::floor(x * inv - 0.5));
+  const auto gj = static_cast<std::int64_t>(std::floor(y * inv - 0.5));
+  const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
+  const std::int64_t mask = n - 1;
+  const int bi = static_cast<int>((gi & mask) / kBlock), bj = static_cast<int>((gj & mask) / kBlock);
+  // Cells with lower corner texel k span [(k + 0.5) texel, (k + 1.5) texel).
+  const std::int64_t ki = (gi & ~std::int64_t{kBlock - 1}), kj = (gj & ~std::int64_t{kBlock - 1});
+  const double texel = 1.0 / inv;
+  *x0 = (static_cast<double>(ki) + 0.5) * texel;
+  *y0 = (static_cast<double>(kj) + 0.5) * texel;
+  *x1 = *x0 + kBlock * texel;
+  *y1 = *y0 + kBlock * texel;
+  return t.block_max[static_cast<std::size_t>(bj) * (n / kBlock) + bi];
+}
+
+inline float Terrain::Sampler::height(double x, double y, int level) {
+  if (terrain_.flat_) return static_cast<float>(terrain_.flat_h_);
+  return bilinear(level, x, y, 1);
+}
+
+inline float Terrain::Sampler::albedo(double x, double y, double footprint_m) {
+  const double l = levelFor(footprint_m);
+  const int l0 = static_cast<int>(l);
+  const float a = static_cast<float>(l - l0);
+  const float v0 = bilinear(l0, x, y, 0);
+  if (a < 1e-3f || l0 + 1 >= terrain_.options_.levels) return v0;
+  const float v1 = bilinear(l0 + 1, x, y, 0);
+  return v0 + a * (v1 - v0);
+}
 
 }  // namespace agrivo::sim
