@@ -145,7 +145,7 @@ RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Tim
         for (int guard = 0; guard < 100000 && t < t_exit && t_hit < 0.0; ++guard) {
           const Eigen::Vector3d p = o + t * d;
           const double footprint = t * pixel_angle;
-          const int level = static_cast<int>(std::floor(sampler.levelFor(footprint)));
+          const int level = static_cast<int>(sampler.levelFor(footprint));  // >= 0
           double bx0, by0, bx1, by1;
           const double bmax = sampler.blockMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
           double t_leave = t_exit;

@@ -23,7 +23,7 @@ struct RenderOptions {
   int threads = 1;              ///< threads for one frame (rows split between them)
   double march_step_texels = 2.0;  ///< height-field ray march step, in finest texels ...
   double march_step_pixels = 0.5;  ///< ... or in pixel footprints, whichever is larger
-  int refine_iterations = 5;    ///< false-position (Illinois) steps after the march brackets a hit
+  int refine_iterations = 3;    ///< false-position (Illinois) steps after the march brackets a hit
   bool Check(std::string* why) const;
 };
 

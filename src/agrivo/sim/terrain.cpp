@@ -129,14 +129,13 @@ const Terrain::Tile& Terrain::Sampler::fetchSlow(int level, std::int64_t ix, std
 
 Eigen::Vector3d Terrain::Sampler::normal(double x, double y, double scale_m) {
   if (terrain_.isFlat()) return Eigen::Vector3d::UnitZ();
-  const int level = static_cast<int>(std::floor(levelFor(scale_m)));
+  const int level = static_cast<int>(levelFor(scale_m));  // >= 0: truncation is floor
   // Gradient of the bilinear surface at (x, y): one cell, four texels.
   const int n = terrain_.options_.tile_texels, stride = n + 1;
   const double inv = inv_texel_[static_cast<std::size_t>(level)];
   const double gx = x * inv - 0.5, gy = y * inv - 0.5;
-  const double fx0 = std::floor(gx), fy0 = std::floor(gy);
-  const auto gi = static_cast<std::int64_t>(fx0), gj = static_cast<std::int64_t>(fy0);
-  const double ax = gx - fx0, ay = gy - fy0;
+  const std::int64_t gi = floorToInt(gx), gj = floorToInt(gy);
+  const double ax = gx - static_cast<double>(gi), ay = gy - static_cast<double>(gj);
   const std::int64_t mask = n - 1;
   const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
   const float* r0 = t.height.data() + static_cast<std::size_t>(gj & mask) * stride + static_cast<std::size_t>(gi & mask);

@@ -132,6 +132,13 @@ class Terrain {
 
 // ---- hot path, inline ------------------------------------------------------------------
 
+/// floor() without a libm call (the x86-64 baseline has no rounding instruction); exact for
+/// |x| < 2^62.
+inline std::int64_t floorToInt(double x) {
+  const auto i = static_cast<std::int64_t>(x);
+  return i - static_cast<std::int64_t>(x < static_cast<double>(i));
+}
+
 inline const Terrain::Tile& Terrain::Sampler::fetch(int level, std::int64_t ix, std::int64_t iy) {
   const Last& l = last_[static_cast<std::size_t>(level)];
   if (l.tile && l.ix == ix && l.iy == iy) return *l.tile;
@@ -156,9 +163,9 @@ inline float Terrain::Sampler::bilinear(int level, double x, double y, int chann
   const double inv = inv_texel_[static_cast<std::size_t>(level)];
   // Texel centres at (i + 0.5) * texel: continuous texel coordinate minus 0.5.
   const double gx = x * inv - 0.5, gy = y * inv - 0.5;
-  const double fx0 = std::floor(gx), fy0 = std::floor(gy);
-  const auto gi = static_cast<std::int64_t>(fx0), gj = static_cast<std::int64_t>(fy0);
-  const float ax = static_cast<float>(gx - fx0), ay = static_cast<float>(gy - fy0);
+  const std::int64_t gi = floorToInt(gx), gj = floorToInt(gy);
+  const float ax = static_cast<float>(gx - static_cast<double>(gi));
+  const float ay = static_cast<float>(gy - static_cast<double>(gj));
   const std::int64_t mask = n - 1;
   // Arithmetic shift: floor division by the tile size, also for negative coordinates.
   const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
@@ -173,8 +180,7 @@ inline float Terrain::Sampler::blockMax(int level, double x, double y, double* x
                                         double* x1, double* y1) {
   const int n = terrain_.options_.tile_texels;
   const double inv = inv_texel_[static_cast<std::size_t>(level)];
-  const auto gi = static_cast<std::int64_t>(std::floor(x * inv - 0.5));
-  const auto gj = static_cast<std::int64_t>(std::floor(y * inv - 0.5));
+  const std::int64_t gi = floorToInt(x * inv - 0.5), gj = floorToInt(y * inv - 0.5);
   const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
   const std::int64_t mask = n - 1;
   const int bi = static_cast<int>((gi & mask) / kBlock), bj = static_cast<int>((gj & mask) / kBlock);
