@@ -59,7 +59,7 @@ nlohmann::json cameraJson(const CameraCalibration& c) {
       for (int col = 0; col < 4; ++col) rows.push_back(M(r, col));
     j["T_BS"] = rows;
     j["ground_referenced"] = c.ground_referenced;
-    const Eigen::Vector3d rpy = mountingRollPitchYaw(c.T_BS);
+    const Eigen::Vector3d rpy = cameraMountAngles(c.T_BS);
     j["mount_roll_deg"] = rad2deg(rpy.x());
     j["mount_pitch_deg"] = rad2deg(rpy.y());
     j["mount_yaw_deg"] = rad2deg(rpy.z());
@@ -83,7 +83,7 @@ void printCamera(const std::string& label, const CameraCalibration& c) {
     fmt::print("    mounting unknown (no T_BS)\n");
     return;
   }
-  const Eigen::Vector3d rpy = mountingRollPitchYaw(c.T_BS);
+  const Eigen::Vector3d rpy = cameraMountAngles(c.T_BS);
   const Eigen::Vector3d t = c.T_BS.translation();
   if (c.ground_referenced)
     fmt::print(

@@ -62,7 +62,7 @@ CameraCalibration sampleCalibration() {
   c.camera.cy = 482.75;
   c.camera.model = DistortionModel::kRadTan;
   c.camera.distortion = {-0.12, 0.034, 1e-4, -2.5e-5, 0.001};
-  c.T_BS = cameraPoseFromMounting(0.85, deg2rad(1.0), deg2rad(88.0), deg2rad(-2.0), 0.3, -0.05);
+  c.T_BS = cameraMountPose(0.3, -0.05, 0.85, deg2rad(88.0), deg2rad(-2.0), deg2rad(1.0));
   c.has_T_BS = true;
   c.ground_referenced = true;
   c.rate_hz = 30.0;
@@ -303,21 +303,21 @@ TEST(CalibrationIo, OpenCvYamlRoundTripAndFileStorage) {
 
 TEST(CalibrationIo, MountingPose) {
   // A level camera: optical axis along body x, camera x along body -y, camera y down.
-  const SE3d level = cameraPoseFromMounting(1.65, 0.0, 0.0, 0.0);
+  const SE3d level = cameraMountPose(0.0, 0.0, 1.65, 0.0, 0.0, 0.0);
   EXPECT_TRUE(level.rotation().isApprox(levelCameraRotation()));
   EXPECT_DOUBLE_EQ(level.translation().z(), 1.65);
   // Pitched down 90 deg: the optical axis is body -z.
-  const SE3d down = cameraPoseFromMounting(0.8, 0.0, kPi / 2, 0.0);
+  const SE3d down = cameraMountPose(0.0, 0.0, 0.8, kPi / 2, 0.0, 0.0);
   EXPECT_TRUE(
       (down.rotation() * Eigen::Vector3d::UnitZ()).isApprox(-Eigen::Vector3d::UnitZ(), 1e-12));
   // A 10 deg pitch: the optical axis points down at 10 deg; rpy recovered.
-  const SE3d tilt = cameraPoseFromMounting(1.0, deg2rad(2.0), deg2rad(10.0), deg2rad(-3.0));
-  const Eigen::Vector3d rpy = mountingRollPitchYaw(tilt);
+  const SE3d tilt = cameraMountPose(0.0, 0.0, 1.0, deg2rad(10.0), deg2rad(-3.0), deg2rad(2.0));
+  const Eigen::Vector3d rpy = cameraMountAngles(tilt);
   EXPECT_NEAR(rad2deg(rpy.x()), 2.0, 1e-9);
   EXPECT_NEAR(rad2deg(rpy.y()), 10.0, 1e-9);
   EXPECT_NEAR(rad2deg(rpy.z()), -3.0, 1e-9);
   const Eigen::Vector3d axis =
-      cameraPoseFromMounting(1.0, 0.0, deg2rad(10.0), 0.0).rotation() * Eigen::Vector3d::UnitZ();
+      cameraMountPose(0.0, 0.0, 1.0, deg2rad(10.0), 0.0, 0.0).rotation() * Eigen::Vector3d::UnitZ();
   EXPECT_NEAR(axis.z(), -std::sin(deg2rad(10.0)), 1e-12);
 }
 

@@ -368,7 +368,7 @@ TEST(Sequence, SyntheticKitti) {
   EXPECT_EQ(left.camera.model, DistortionModel::kNone);
   EXPECT_TRUE(left.ground_referenced);
   EXPECT_DOUBLE_EQ(left.T_BS.translation().z(), 1.65);
-  EXPECT_NEAR(rad2deg(mountingRollPitchYaw(left.T_BS).y()), 1.0, 1e-9);
+  EXPECT_NEAR(rad2deg(cameraMountAngles(left.T_BS).y()), 1.0, 1e-9);
   // Right camera 0.5372 m to the right of the left one (camera +x = body -y when level).
   const Eigen::Vector3d b = info.cameras[1].T_BS.translation() - left.T_BS.translation();
   EXPECT_NEAR(b.norm(), 386.1448 / 718.856, 1e-9);
@@ -394,7 +394,7 @@ TEST(Sequence, KittiMountingFromOptionsOrUnknown) {
   const std::unique_ptr<Sequence> given = openSequence(seq_dir, opt);
   EXPECT_TRUE(given->info().cameras[0].has_T_BS);
   EXPECT_DOUBLE_EQ(given->info().cameras[0].T_BS.translation().z(), 1.7);
-  EXPECT_NEAR(rad2deg(mountingRollPitchYaw(given->info().cameras[0].T_BS).y()), 2.0, 1e-9);
+  EXPECT_NEAR(rad2deg(cameraMountAngles(given->info().cameras[0].T_BS).y()), 2.0, 1e-9);
 }
 
 TEST(Sequence, KittiBadFiles) {

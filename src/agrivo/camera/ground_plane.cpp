@@ -32,16 +32,22 @@ void GroundPlane::expressIn(const SE3d& T_B_X, Eigen::Vector3d* n_X, double* d_X
   *d_X = d - n_B.dot(T_B_X.translation());
 }
 
-SE3d cameraMountPose(double x, double y, double z, double pitch_down, double yaw) {
+Eigen::Matrix3d levelCameraRotation() {
   Eigen::Matrix3d R0;
   R0.col(0) = -Eigen::Vector3d::UnitY();
   R0.col(1) = -Eigen::Vector3d::UnitZ();
   R0.col(2) = Eigen::Vector3d::UnitX();
-  const Eigen::Matrix3d R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(pitch_down, Eigen::Vector3d::UnitY()))
-                                .toRotationMatrix() *
-                            R0;
+  return R0;
+}
+
+SE3d cameraMountPose(double x, double y, double z, double pitch_down, double yaw, double roll) {
+  const Eigen::Matrix3d R = SE3d::fromRollPitchYaw(roll, pitch_down, yaw).rotation() * levelCameraRotation();
   return SE3d(R, Eigen::Vector3d(x, y, z));
+}
+
+Eigen::Vector3d cameraMountAngles(const SE3d& T_BS) {
+  const Eigen::Matrix3d R = T_BS.rotation() * levelCameraRotation().transpose();
+  return SE3d(R, Eigen::Vector3d::Zero()).rollPitchYaw();
 }
 
 std::optional<Eigen::Vector3d> rayToGround(const SE3d& T_BS, const Eigen::Vector3d& ray_S,

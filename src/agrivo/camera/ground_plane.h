@@ -49,11 +49,19 @@ struct GroundPlane {
   void expressIn(const SE3d& T_B_X, Eigen::Vector3d* n_X, double* d_X) const;
 };
 
+/// Rotation R_BS of a level camera looking forward along +x_B: columns [x_S y_S z_S] =
+/// [-y_B, -z_B, x_B] (image right = vehicle right, image down = down).
+Eigen::Matrix3d levelCameraRotation();
+
 /// Pose T_BS of a camera mounted at (x, y, z) in the body frame looking forward along +x_B,
-/// pitched down by pitch_down (rad; pi/2: looking straight down, image top towards +x_B) and
-/// then yawed by yaw about z_B: R_BS = Rz(yaw) Ry(pitch_down) R0 with R0 = [x_S y_S z_S] =
-/// [-y_B, -z_B, x_B] (the forward-looking camera).
-SE3d cameraMountPose(double x, double y, double z, double pitch_down, double yaw = 0.0);
+/// pitched down by pitch_down (rad; pi/2: looking straight down, image top towards +x_B),
+/// rolled by roll and yawed by yaw about the body axes:
+///   R_BS = Rz(yaw) Ry(pitch_down) Rx(roll) levelCameraRotation().
+SE3d cameraMountPose(double x, double y, double z, double pitch_down, double yaw = 0.0,
+                     double roll = 0.0);
+
+/// The mounting angles (roll, pitch_down, yaw) of cameraMountPose for a camera pose (rad).
+Eigen::Vector3d cameraMountAngles(const SE3d& T_BS);
 
 /// Intersects a camera ray (ray_S in the camera frame, any length) with the plane:
 ///   o = t_BS, r = R_BS ray_S, s = (d - n_B . o) / (n_B . r), p_B = o + s r.

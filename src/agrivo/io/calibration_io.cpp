@@ -718,30 +718,9 @@ CameraCalibration readCameraCalibration(const fs::path& path) {
 // ---------------------------------------------------------------------------------------------
 // Mounting
 
-Eigen::Matrix3d levelCameraRotation() {
-  Eigen::Matrix3d R;
-  // Columns: camera x (right) = body -y, camera y (down) = body -z, camera z (ahead) = body x.
-  R << 0, 0, 1,  //
-      -1, 0, 0,  //
-      0, -1, 0;
-  return R;
-}
-
-SE3d cameraPoseFromMounting(double height_m, double roll_rad, double pitch_rad, double yaw_rad,
-                            double x_m, double y_m) {
-  const SE3d R_mount = SE3d::fromRollPitchYaw(roll_rad, pitch_rad, yaw_rad);
-  return SE3d(Eigen::Matrix3d(R_mount.rotation() * levelCameraRotation()),
-              Eigen::Vector3d(x_m, y_m, height_m));
-}
-
 SE3d cameraPoseFromMounting(const CameraMounting& m) {
-  return cameraPoseFromMounting(m.height_m, deg2rad(m.roll_deg), deg2rad(m.pitch_deg),
-                                deg2rad(m.yaw_deg), m.x_m, m.y_m);
-}
-
-Eigen::Vector3d mountingRollPitchYaw(const SE3d& T_BS) {
-  const Eigen::Matrix3d R = T_BS.rotation() * levelCameraRotation().transpose();
-  return SE3d(R, Eigen::Vector3d::Zero()).rollPitchYaw();
+  return cameraMountPose(m.x_m, m.y_m, m.height_m, deg2rad(m.pitch_deg), deg2rad(m.yaw_deg),
+                         deg2rad(m.roll_deg));
 }
 
 CameraMounting readCameraMounting(const fs::path& path) {

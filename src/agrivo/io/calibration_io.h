@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "agrivo/camera/camera.h"
+#include "agrivo/camera/ground_plane.h"
 #include "agrivo/geometry/se3.h"
 
 namespace agrivo {
@@ -100,22 +101,9 @@ struct CameraMounting {
 /// malformed YAML, a missing height_m, or a non-finite or non-positive height.
 CameraMounting readCameraMounting(const std::filesystem::path& path);
 
-/// Camera pose in the ground body frame for a mounting (see cameraPoseFromMounting).
+/// Camera pose in the ground body frame for a mounting: cameraMountPose(x_m, y_m, height_m,
+/// pitch, yaw, roll) of agrivo/camera/ground_plane.h (positive pitch tilts the optical axis
+/// down; 90 deg looks straight down).
 SE3d cameraPoseFromMounting(const CameraMounting& mounting);
-
-/// Rotation from the camera frame (OpenCV: x right, y down, z forward) to the body frame
-/// (REP-103: x forward, y left, z up) for a level camera looking forward along body x.
-Eigen::Matrix3d levelCameraRotation();
-
-/// Camera pose in the ground body frame from its mounting: the camera at (x, y, height) with
-/// R_BS = Rz(yaw) * Ry(pitch) * Rx(roll) * levelCameraRotation(). Positive pitch tilts the
-/// optical axis down towards the ground (REP-103: rotation about +y); pitch = pi/2 looks
-/// straight down.
-SE3d cameraPoseFromMounting(double height_m, double roll_rad, double pitch_rad, double yaw_rad,
-                            double x_m = 0.0, double y_m = 0.0);
-
-/// Inverse of cameraPoseFromMounting for the rotation: (roll, pitch, yaw) in rad of
-/// R_BS * levelCameraRotation()^T.
-Eigen::Vector3d mountingRollPitchYaw(const SE3d& T_BS);
 
 }  // namespace agrivo

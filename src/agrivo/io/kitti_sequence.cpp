@@ -169,7 +169,7 @@ std::unique_ptr<Sequence> openKitti(const fs::path& path, const SequenceOptions&
       info.cameras[0].has_T_BS = true;
       info.cameras[0].ground_referenced = true;
     } else {
-      info.cameras[0].T_BS = cameraPoseFromMounting(0.0, 0.0, 0.0, 0.0);
+      info.cameras[0].T_BS = cameraMountPose(0.0, 0.0, 0.0, 0.0);
       info.warnings.push_back(
           "camera height and pitch over the road are unknown (KITTI does not give them): use "
           "kitti_extrinsics.yaml (height_m, pitch_deg, roll_deg) or the options");
