@@ -141,12 +141,45 @@ RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Tim
         // footprint (stretched along the ray at grazing incidence) until the ray passes
         // below the surface, then refines the crossing by false position (Illinois).
         const double stretch = 1.0 / std::max(-d.z(), 0.05);
+        const double sampler_tile_texels = ground.options().tile_texels;
+        double tile_x0 = 0, tile_y0 = 0, tile_x1 = -1, tile_y1 = -1;  // tile already checked
+        int tile_level = -1;
         double t = t_enter;
         for (int guard = 0; guard < 100000 && t < t_exit && t_hit < 0.0; ++guard) {
           const Eigen::Vector3d p = o + t * d;
           const double footprint = t * pixel_angle;
           const int level = static_cast<int>(sampler.levelFor(footprint));  // >= 0
           double bx0, by0, bx1, by1;
+          // Whole tiles first, then blocks: skip what lies below the ray. A tile is looked
+          // at once, when the ray enters it.
+          const bool new_tile = !(p.x() >= tile_x0 && p.x() < tile_x1 && p.y() >= tile_y0 && p.y() < tile_y1) ||
+                                level != tile_level;
+          if (new_tile) {
+            const double tmax = sampler.tileMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
+            if (p.z() > tmax) {
+              double t_tile = t_exit;
+              if (d.x() > 1e-15) t_tile = std::min(t_tile, t + (bx1 - p.x()) / d.x());
+              if (d.x() < -1e-15) t_tile = std::min(t_tile, t + (bx0 - p.x()) / d.x());
+              if (d.y() > 1e-15) t_tile = std::min(t_tile, t + (by1 - p.y()) / d.y());
+              if (d.y() < -1e-15) t_tile = std::min(t_tile, t + (by0 - p.y()) / d.y());
+              const double t_below_tile = (tmax - o.z()) / d.z();
+              const double texel_t = (bx1 - bx0) / sampler_tile_texels;
+              const double nudge_t = dxy > 1e-12 ? 1e-4 * texel_t / dxy : 1e-9;
+              if (t_below_tile >= t_tile) {
+                t = t_tile + nudge_t;
+                continue;
+              }
+              if (t_below_tile > t) {
+                t = t_below_tile;
+                continue;
+              }
+            }
+            tile_x0 = bx0;
+            tile_y0 = by0;
+            tile_x1 = bx1;
+            tile_y1 = by1;
+            tile_level = level;
+          }
           const double bmax = sampler.blockMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
           double t_leave = t_exit;
           if (d.x() > 1e-15) t_leave = std::min(t_leave, t + (bx1 - p.x()) / d.x());

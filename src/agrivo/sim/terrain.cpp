@@ -97,6 +97,7 @@ std::shared_ptr<const Terrain::Tile> Terrain::tile(int level, std::int64_t ix, s
           mx = std::max(mx, t->height[static_cast<std::size_t>(j) * m + i]);
       t->block_max[static_cast<std::size_t>(bj) * nb + bi] = mx;
     }
+  t->max_height = *std::max_element(t->block_max.begin(), t->block_max.end());
   t->last_epoch.store(epoch_.load());
   std::lock_guard<std::mutex> lock(mutex_);
   const auto [it, inserted] = tiles_.emplace(key, t);

@@ -45,6 +45,7 @@ class Terrain {
     std::vector<float> height;     ///< (n + 1)^2 (m)
     std::vector<float> block_max;  ///< (n / kBlock)^2: max height of the bilinear surface over
                                    ///< the cells whose lower corner lies in the block (m)
+    float max_height = 0.f;        ///< max of block_max: the whole tile's bilinear surface (m)
     std::atomic<std::uint64_t> last_epoch{0};
   };
 
@@ -86,6 +87,8 @@ class Terrain {
     /// Maximum height over the block of bilinear cells containing (x, y) at a level, and the
     /// block's extent in world metres [x0, x1) x [y0, y1).
     float blockMax(int level, double x, double y, double* x0, double* y0, double* x1, double* y1);
+    /// The same for the whole tile containing (x, y).
+    float tileMax(int level, double x, double y, double* x0, double* y0, double* x1, double* y1);
 
    private:
     struct Slot {
@@ -192,6 +195,21 @@ inline float Terrain::Sampler::blockMax(int level, double x, double y, double* x
   *x1 = *x0 + kBlock * texel;
   *y1 = *y0 + kBlock * texel;
   return t.block_max[static_cast<std::size_t>(bj) * (n / kBlock) + bi];
+}
+
+inline float Terrain::Sampler::tileMax(int level, double x, double y, double* x0, double* y0,
+                                       double* x1, double* y1) {
+  const int n = terrain_.options_.tile_texels;
+  const double inv = inv_texel_[static_cast<std::size_t>(level)];
+  const std::int64_t gi = floorToInt(x * inv - 0.5), gj = floorToInt(y * inv - 0.5);
+  const std::int64_t ti = gi >> shift_, tj = gj >> shift_;
+  const Tile& t = fetch(level, ti, tj);
+  const double texel = 1.0 / inv;
+  *x0 = (static_cast<double>(ti * n) + 0.5) * texel;
+  *y0 = (static_cast<double>(tj * n) + 0.5) * texel;
+  *x1 = *x0 + n * texel;
+  *y1 = *y0 + n * texel;
+  return t.max_height;
 }
 
 inline float Terrain::Sampler::height(double x, double y, int level) {
