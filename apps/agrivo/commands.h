@@ -14,5 +14,6 @@ struct Context {
 
 void addEvalCommand(CLI::App& app, Context& ctx);  // cmd_eval.cpp
 void addInfoCommand(CLI::App& app, Context& ctx);  // cmd_info.cpp
+void addSimulateCommand(CLI::App& app, Context& ctx);  // cmd_simulate.cpp
 
 }  // namespace agrivo::cli

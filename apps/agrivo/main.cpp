@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   agrivo::cli::Context ctx;
   agrivo::cli::addEvalCommand(app, ctx);
   agrivo::cli::addInfoCommand(app, ctx);
+  agrivo::cli::addSimulateCommand(app, ctx);
 
   try {
     app.parse(argc, argv);
