@@ -288,6 +288,8 @@ TEST(MaterialSugarBeet, LeavesAreThreeToEightCentimetresAboveTheSoil) {
   FieldParams f;
   f.sugar_beet = true;
   f.soil.max_clod_height_m = 0.012;
+  // Leaves are told apart by albedo below: keep bright soil stones out of the patch.
+  f.soil.stones_per_m2 = 0.0;
   const MaterialPtr m = makeField(f, 17);
   EXPECT_EQ(m->name(), "sugar_beet");
   EXPECT_LE(m->maxHeight(), f.beet.max_leaf_height_m + 2e-6);

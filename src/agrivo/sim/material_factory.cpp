@@ -14,6 +14,11 @@ constexpr std::string_view kUnevenSuffix = "_uneven";
 SoilParams flattenedSoil() {
   SoilParams s;
   s.clods_per_m2 = 150.0;
+  s.min_clod_m = 0.012;
+  s.max_clod_m = 0.06;
+  s.stones_per_m2 = 60.0;
+  s.texture_amplitude = 0.025;
+  s.texture_wavelength_m = 0.12;
   s.min_clod_height_m = 0.004;
   s.max_clod_height_m = 0.012;
   s.roughness_m = 0.003;

@@ -88,16 +88,16 @@ struct GravelParams {
 /// Tilled soil: clods (1-3 cm relief), small stones and darker moist patches.
 struct SoilParams {
   double albedo = 0.16;                ///< mean linear albedo of the soil (-)
-  double texture_amplitude = 0.025;    ///< albedo noise amplitude (albedo units)
-  double texture_wavelength_m = 0.12;  ///< coarsest albedo-noise wavelength (m)
+  double texture_amplitude = 0.04;     ///< albedo noise amplitude (albedo units)
+  double texture_wavelength_m = 0.05;  ///< coarsest albedo-noise wavelength (m)
   double moist_depth = 0.35;           ///< relative darkening of moist patches (-), in [0, 1)
   double moist_wavelength_m = 0.5;     ///< size scale of the moist patches (m)
-  double clods_per_m2 = 300.0;         ///< clod density (1/m^2)
-  double min_clod_m = 0.012;           ///< smallest clod diameter (m)
-  double max_clod_m = 0.06;            ///< largest clod diameter (m)
-  double min_clod_height_m = 0.01;     ///< lowest clod top (m)
-  double max_clod_height_m = 0.03;     ///< highest clod top (m)
-  double stones_per_m2 = 60.0;         ///< small stone density (1/m^2)
+  double clods_per_m2 = 2500.0;        ///< clod density (1/m^2); tilled soil is crumbly
+  double min_clod_m = 0.004;           ///< smallest clod diameter (m)
+  double max_clod_m = 0.03;            ///< largest clod diameter (m)
+  double min_clod_height_m = 0.003;    ///< lowest clod top (m)
+  double max_clod_height_m = 0.015;    ///< highest clod top (m)
+  double stones_per_m2 = 400.0;        ///< small stone density (1/m^2)
   double max_stone_m = 0.015;          ///< largest small-stone diameter (m)
   double roughness_m = 0.004;          ///< amplitude of the soil's own height noise (m)
 };
