@@ -26,7 +26,7 @@ Camera camera640(double f) {
 
 enum Rig { kDown = 0, kMono = 1 };
 
-void renderLoop(benchmark::State& state, MaterialPtr material, Rig rig, int threads) {
+void renderLoop(benchmark::State& state, MaterialPtr material, Rig rig, int threads, bool moving = true) {
   auto scene = std::make_shared<Scene>();
   scene->ground = std::make_shared<Terrain>(material);
   RenderOptions opt;
@@ -34,7 +34,7 @@ void renderLoop(benchmark::State& state, MaterialPtr material, Rig rig, int thre
   const Camera cam = rig == kDown ? camera640(574.0) : camera640(535.0);
   const SE3d T_BS = rig == kDown ? cameraMountPose(0, 0, 0.453, kPi / 2) : cameraMountPose(0.2, 0, 0.9, deg2rad(20));
   Renderer r(scene, cam, T_BS, opt);
-  const double step = rig == kDown ? 0.01 : 0.011;
+  const double step = !moving ? 0.0 : rig == kDown ? 0.01 : 0.011;
   int k = 0;
   for (int i = 0; i < 2; ++i, ++k) r.renderRadiance(SE3d::fromYaw(0.0, {k * step, 0, 0}), 0);
   for (auto _ : state) {
@@ -54,6 +54,12 @@ void BM_Flat(benchmark::State& s, const char* name) {
   renderLoop(s, makeMaterial(name, 1), static_cast<Rig>(s.range(0)), static_cast<int>(s.range(1)));
 }
 BENCHMARK(BM_FlatAnalytic)->ArgsProduct({{kDown, kMono}, {1}})->Unit(benchmark::kMillisecond);
+// The same with the camera standing still: rendering alone, no new tiles to generate.
+void BM_FlatAnalyticStatic(benchmark::State& s) {
+  renderLoop(s, std::make_shared<AnalyticMaterial>(AnalyticMaterialParams::randomTexture(1)),
+             static_cast<Rig>(s.range(0)), 1, false);
+}
+BENCHMARK(BM_FlatAnalyticStatic)->ArgsProduct({{kDown, kMono}})->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Flat, tape_floor, "tape_floor")->ArgsProduct({{kMono}, {1, 2}})->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Flat, concrete, "concrete")->ArgsProduct({{kMono}, {1}})->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Flat, lathe_dots, "lathe_dots")->ArgsProduct({{kDown}, {1}})->Unit(benchmark::kMillisecond);

@@ -106,7 +106,7 @@ std::shared_ptr<const Terrain::Tile> Terrain::tile(int level, std::int64_t ix, s
 
 // ---------------------------------------------------------------------------------------
 
-Terrain::Sampler::Sampler(const Terrain& terrain) : terrain_(terrain), slots_(256) {
+Terrain::Sampler::Sampler(const Terrain& terrain) : terrain_(terrain), slots_(4096) {
   shift_ = 0;
   while ((1 << shift_) < terrain.options_.tile_texels) ++shift_;
   for (int l = 0; l < terrain.options_.levels; ++l)
