@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <atomic>
 #include <thread>
 
@@ -99,156 +100,272 @@ RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Tim
 
 RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, TimeNs t_ns,
                          double pixel_angle, Terrain::Sampler& sampler) const {
+  RayHit hit;
+  castRays(o, &d, &pixel_angle, 1, t_ns, sampler, &hit);
+  return hit;
+}
+
+namespace {
+
+// The state of one ray's march over the height field (see castRays). The march is the loop
+// "for each block along the ray: skip it, or step through it until the ray passes below the
+// surface, then refine the crossing by false position", cut after every height lookup into
+// states, so that the lookups of several rays, independent of one another, overlap: a ray
+// issues its lookup in one round and uses its value in the next, after the other rays have
+// issued theirs, so one lookup's latency (a dependent chain of address arithmetic, tile
+// fetch and loads) hides behind the others' instead of adding up.
+struct March {
+  enum State : int { kFirst, kStep, kRefine, kDone };
+  Eigen::Vector3d d;
+  double pixel_angle;
+  double t_exit, dxy, stretch;
+  double best;  // nearest hit so far (boxes, max range)
+  double tile_x0, tile_y0, tile_x1, tile_y1;  // tile already checked
+  int tile_level;
+  int guard;
+  int state;
+  int level;  // level of the current block
+  int side, iter;
+  double t_leave, nudge, dt;
+  double t_prev, f_prev, t_next;
+  double a, fa, b, fb, c;
+  double t_hit;
+  double q0, q1;  // heights looked up in this round, used in the next
+};
+
+}  // namespace
+
+void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, const double* pixel_angles,
+                        int n, TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits) const {
   const Scene& sc = *scene_;
   const Terrain& ground = *sc.ground;
-  RayHit hit;
-  double best = sc.max_range_m;
+  const double hmax = ground.maxHeight(), hmin = ground.minHeight();
+  const bool flat = ground.isFlat();
+  const double sampler_tile_texels = ground.options().tile_texels;
+  const int refine_iterations = options_.refine_iterations;
+  const double march_step_texels = options_.march_step_texels, march_step_pixels = options_.march_step_pixels;
+  constexpr int kPacket = 16;
+  March m[kPacket];
+  int active[kPacket];
 
-  // Boxes (benches, objects).
-  for (std::size_t b = 0; b < sc.boxes.size(); ++b) {
-    const BoxObject& box = sc.boxes[b];
-    const Eigen::Vector3d shift = box.velocity_w * nsToSeconds(t_ns - box.t_ref_ns);
-    int axis = -1;
-    const double t = intersectBox(o, d, box.min_w + shift, box.max_w + shift, &axis);
-    if (t < best) {
-      best = t;
-      hit.what = RayHit::What::kBox;
-      hit.box = static_cast<int>(b);
-    }
-  }
-
-  // Ground.
-  if (d.z() < -1e-12) {
-    const double hmax = ground.maxHeight(), hmin = ground.minHeight();
-    if (ground.isFlat()) {
-      const double t = (ground.flatHeight() - o.z()) / d.z();
-      if (t > 0.0 && t < best) {
-        best = t;
-        hit.what = RayHit::What::kGround;
+  auto f = [&](const March& s, double t) {
+    const Eigen::Vector3d p = o + t * s.d;
+    return p.z() - static_cast<double>(sampler.height(p.x(), p.y(), s.level));
+  };
+  // March block by block from t: where the ray stays above a block's maximum height it skips
+  // the block (whole tiles first, then blocks; a tile is looked at once, when the ray enters
+  // it); in the first block that may hold the surface, it issues the lookups of the block's
+  // first point and first step (state kFirst), or ends the march.
+  auto walk = [&](March& s, double t) {
+    const Eigen::Vector3d& d = s.d;
+    for (; s.guard < 100000 && t < s.t_exit; ++s.guard) {
+      const Eigen::Vector3d p = o + t * d;
+      const double footprint = t * s.pixel_angle;
+      const int level = static_cast<int>(sampler.levelFor(footprint));  // >= 0
+      double bx0, by0, bx1, by1;
+      const bool new_tile = !(p.x() >= s.tile_x0 && p.x() < s.tile_x1 && p.y() >= s.tile_y0 && p.y() < s.tile_y1) ||
+                            level != s.tile_level;
+      if (new_tile) {
+        const double tmax = sampler.tileMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
+        if (p.z() > tmax) {
+          double t_tile = s.t_exit;
+          if (d.x() > 1e-15) t_tile = std::min(t_tile, t + (bx1 - p.x()) / d.x());
+          if (d.x() < -1e-15) t_tile = std::min(t_tile, t + (bx0 - p.x()) / d.x());
+          if (d.y() > 1e-15) t_tile = std::min(t_tile, t + (by1 - p.y()) / d.y());
+          if (d.y() < -1e-15) t_tile = std::min(t_tile, t + (by0 - p.y()) / d.y());
+          const double t_below_tile = (tmax - o.z()) / d.z();
+          const double texel_t = (bx1 - bx0) / sampler_tile_texels;
+          const double nudge_t = s.dxy > 1e-12 ? 1e-4 * texel_t / s.dxy : 1e-9;
+          if (t_below_tile >= t_tile) {
+            t = t_tile + nudge_t;
+            continue;
+          }
+          if (t_below_tile > t) {
+            t = t_below_tile;
+            continue;
+          }
+        }
+        s.tile_x0 = bx0;
+        s.tile_y0 = by0;
+        s.tile_x1 = bx1;
+        s.tile_y1 = by1;
+        s.tile_level = level;
       }
+      const double bmax = sampler.blockMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
+      double t_leave = s.t_exit;
+      if (d.x() > 1e-15) t_leave = std::min(t_leave, t + (bx1 - p.x()) / d.x());
+      if (d.x() < -1e-15) t_leave = std::min(t_leave, t + (bx0 - p.x()) / d.x());
+      if (d.y() > 1e-15) t_leave = std::min(t_leave, t + (by1 - p.y()) / d.y());
+      if (d.y() < -1e-15) t_leave = std::min(t_leave, t + (by0 - p.y()) / d.y());
+      const double texel = (bx1 - bx0) / Terrain::kBlock;
+      const double nudge = s.dxy > 1e-12 ? 1e-4 * texel / s.dxy : 1e-9;
+      double t0 = t;
+      if (p.z() > bmax) {
+        const double t_below = (bmax - o.z()) / d.z();
+        if (t_below >= t_leave) {  // above everything in this block
+          t = t_leave + nudge;
+          continue;
+        }
+        t0 = t_below;
+      }
+      // Inside the block, steps of a fraction of a texel or of the sub-sample's footprint
+      // (stretched along the ray at grazing incidence).
+      const double step_m = std::max(march_step_texels * texel, march_step_pixels * footprint * s.stretch);
+      s.dt = s.dxy > 1e-12 ? step_m / s.dxy : t_leave - t0;
+      s.level = level;
+      s.t_leave = t_leave;
+      s.nudge = nudge;
+      s.t_prev = t0;
+      s.q0 = f(s, t0);
+      if (t0 < t_leave) {
+        s.t_next = std::min(t_leave, t0 + std::max(s.dt, 1e-9));
+        s.q1 = f(s, s.t_next);
+      }
+      s.state = March::kFirst;
+      return;
+    }
+    s.state = March::kDone;
+  };
+  // The lookup at t_next (the ray above the surface at t_prev) came back as f_next.
+  auto stepped = [&](March& s, double f_next) {
+    if (f_next <= 0.0) {  // bracketed: refine by false position (Illinois)
+      s.a = s.t_prev;
+      s.fa = s.f_prev;
+      s.b = s.t_next;
+      s.fb = f_next;
+      s.side = 0;
+      s.iter = 0;
+      s.c = (s.fa - s.fb) != 0.0 ? s.b - s.fb * (s.b - s.a) / (s.fb - s.fa) : 0.5 * (s.a + s.b);
+      s.q0 = f(s, s.c);
+      s.state = March::kRefine;
+      return;
+    }
+    s.t_prev = s.t_next;
+    s.f_prev = f_next;
+    if (s.t_prev < s.t_leave) {
+      s.t_next = std::min(s.t_leave, s.t_prev + std::max(s.dt, 1e-9));
+      s.q1 = f(s, s.t_next);
+      s.state = March::kStep;
     } else {
-      const double t_enter = std::max(0.0, (hmax - o.z()) / d.z());
-      const double t_exit = std::min(best, (hmin - o.z()) / d.z());
-      double t_hit = -1.0;
-      if (t_enter < t_exit) {
-        const double dxy = std::hypot(d.x(), d.y());
-        auto f = [&](double t, int level) {
-          const Eigen::Vector3d p = o + t * d;
-          return p.z() - static_cast<double>(sampler.height(p.x(), p.y(), level));
-        };
-        // March block by block: where the ray stays above a block's maximum height it skips
-        // the block; inside, it steps at a fraction of a texel or of the sub-sample's
-        // footprint (stretched along the ray at grazing incidence) until the ray passes
-        // below the surface, then refines the crossing by false position (Illinois).
-        const double stretch = 1.0 / std::max(-d.z(), 0.05);
-        const double sampler_tile_texels = ground.options().tile_texels;
-        double tile_x0 = 0, tile_y0 = 0, tile_x1 = -1, tile_y1 = -1;  // tile already checked
-        int tile_level = -1;
-        double t = t_enter;
-        for (int guard = 0; guard < 100000 && t < t_exit && t_hit < 0.0; ++guard) {
-          const Eigen::Vector3d p = o + t * d;
-          const double footprint = t * pixel_angle;
-          const int level = static_cast<int>(sampler.levelFor(footprint));  // >= 0
-          double bx0, by0, bx1, by1;
-          // Whole tiles first, then blocks: skip what lies below the ray. A tile is looked
-          // at once, when the ray enters it.
-          const bool new_tile = !(p.x() >= tile_x0 && p.x() < tile_x1 && p.y() >= tile_y0 && p.y() < tile_y1) ||
-                                level != tile_level;
-          if (new_tile) {
-            const double tmax = sampler.tileMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
-            if (p.z() > tmax) {
-              double t_tile = t_exit;
-              if (d.x() > 1e-15) t_tile = std::min(t_tile, t + (bx1 - p.x()) / d.x());
-              if (d.x() < -1e-15) t_tile = std::min(t_tile, t + (bx0 - p.x()) / d.x());
-              if (d.y() > 1e-15) t_tile = std::min(t_tile, t + (by1 - p.y()) / d.y());
-              if (d.y() < -1e-15) t_tile = std::min(t_tile, t + (by0 - p.y()) / d.y());
-              const double t_below_tile = (tmax - o.z()) / d.z();
-              const double texel_t = (bx1 - bx0) / sampler_tile_texels;
-              const double nudge_t = dxy > 1e-12 ? 1e-4 * texel_t / dxy : 1e-9;
-              if (t_below_tile >= t_tile) {
-                t = t_tile + nudge_t;
-                continue;
-              }
-              if (t_below_tile > t) {
-                t = t_below_tile;
-                continue;
-              }
-            }
-            tile_x0 = bx0;
-            tile_y0 = by0;
-            tile_x1 = bx1;
-            tile_y1 = by1;
-            tile_level = level;
+      ++s.guard;
+      walk(s, s.t_leave + s.nudge);
+    }
+  };
+
+  for (int base = 0; base < n; base += kPacket) {
+    const int count = std::min(kPacket, n - base);
+    int n_active = 0;
+    for (int k = 0; k < count; ++k) {
+      const Eigen::Vector3d& d = dirs[base + k];
+      RayHit& hit = hits[base + k];
+      hit = RayHit();
+      double best = sc.max_range_m;
+      // Boxes (benches, objects).
+      for (std::size_t b = 0; b < sc.boxes.size(); ++b) {
+        const BoxObject& box = sc.boxes[b];
+        const Eigen::Vector3d shift = box.velocity_w * nsToSeconds(t_ns - box.t_ref_ns);
+        int axis = -1;
+        const double t = intersectBox(o, d, box.min_w + shift, box.max_w + shift, &axis);
+        if (t < best) {
+          best = t;
+          hit.what = RayHit::What::kBox;
+          hit.box = static_cast<int>(b);
+        }
+      }
+      March& s = m[k];
+      s.best = best;
+      s.state = March::kDone;
+      s.t_hit = -1.0;
+      if (d.z() < -1e-12) {
+        if (flat) {
+          const double t = (ground.flatHeight() - o.z()) / d.z();
+          if (t > 0.0 && t < best) s.t_hit = t;
+        } else {
+          const double t_enter = std::max(0.0, (hmax - o.z()) / d.z());
+          const double t_exit = std::min(best, (hmin - o.z()) / d.z());
+          if (t_enter < t_exit) {
+            s.d = d;
+            s.pixel_angle = pixel_angles[base + k];
+            s.t_exit = t_exit;
+            s.dxy = std::hypot(d.x(), d.y());
+            s.stretch = 1.0 / std::max(-d.z(), 0.05);
+            s.tile_x0 = s.tile_y0 = 0;
+            s.tile_x1 = s.tile_y1 = -1;
+            s.tile_level = -1;
+            s.guard = 0;
+            walk(s, t_enter);
+            if (s.state != March::kDone) active[n_active++] = k;
           }
-          const double bmax = sampler.blockMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
-          double t_leave = t_exit;
-          if (d.x() > 1e-15) t_leave = std::min(t_leave, t + (bx1 - p.x()) / d.x());
-          if (d.x() < -1e-15) t_leave = std::min(t_leave, t + (bx0 - p.x()) / d.x());
-          if (d.y() > 1e-15) t_leave = std::min(t_leave, t + (by1 - p.y()) / d.y());
-          if (d.y() < -1e-15) t_leave = std::min(t_leave, t + (by0 - p.y()) / d.y());
-          const double texel = (bx1 - bx0) / Terrain::kBlock;
-          const double nudge = dxy > 1e-12 ? 1e-4 * texel / dxy : 1e-9;
-          double t0 = t;
-          if (p.z() > bmax) {
-            const double t_below = (bmax - o.z()) / d.z();
-            if (t_below >= t_leave) {  // above everything in this block
-              t = t_leave + nudge;
-              continue;
+        }
+      }
+    }
+
+    // Round by round: each active ray uses the values it looked up in the last round and
+    // issues its next lookup.
+    while (n_active > 0) {
+      int still = 0;
+      for (int i = 0; i < n_active; ++i) {
+        March& s = m[active[i]];
+        switch (s.state) {
+          case March::kFirst:
+            s.f_prev = s.q0;
+            if (s.f_prev <= 0.0) {
+              s.t_hit = s.t_prev;  // starts below the surface (camera inside the relief)
+              s.state = March::kDone;
+            } else if (s.t_prev < s.t_leave) {
+              stepped(s, s.q1);
+            } else {
+              ++s.guard;
+              walk(s, s.t_leave + s.nudge);
             }
-            t0 = t_below;
-          }
-          const double step_m = std::max(options_.march_step_texels * texel,
-                                         options_.march_step_pixels * footprint * stretch);
-          const double dt = dxy > 1e-12 ? step_m / dxy : t_leave - t0;
-          double t_prev = t0, f_prev = f(t_prev, level);
-          if (f_prev <= 0.0) {
-            t_hit = t_prev;  // starts below the surface (camera inside the relief)
+            break;
+          case March::kStep:
+            stepped(s, s.q1);
+            break;
+          default: {  // kRefine
+            const double fc = s.q0;
+            if (fc > 0.0) {
+              s.a = s.c;
+              s.fa = fc;
+              if (s.side == -1) s.fb *= 0.5;
+              s.side = -1;
+            } else {
+              s.b = s.c;
+              s.fb = fc;
+              if (s.side == 1) s.fa *= 0.5;
+              s.side = 1;
+            }
+            const double c = (s.fa - s.fb) != 0.0 ? s.b - s.fb * (s.b - s.a) / (s.fb - s.fa) : 0.5 * (s.a + s.b);
+            if (++s.iter < refine_iterations) {
+              s.c = c;
+              s.q0 = f(s, c);
+            } else {
+              s.t_hit = c;
+              s.state = March::kDone;
+            }
             break;
           }
-          while (t_prev < t_leave) {
-            const double t_next = std::min(t_leave, t_prev + std::max(dt, 1e-9));
-            const double f_next = f(t_next, level);
-            if (f_next <= 0.0) {
-              double a = t_prev, fa = f_prev, b = t_next, fb = f_next;
-              int side = 0;
-              for (int i = 0; i < options_.refine_iterations; ++i) {
-                const double c = (fa - fb) != 0.0 ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
-                const double fc = f(c, level);
-                if (fc > 0.0) {
-                  a = c;
-                  fa = fc;
-                  if (side == -1) fb *= 0.5;
-                  side = -1;
-                } else {
-                  b = c;
-                  fb = fc;
-                  if (side == 1) fa *= 0.5;
-                  side = 1;
-                }
-              }
-              t_hit = fa - fb != 0.0 ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
-              break;
-            }
-            t_prev = t_next;
-            f_prev = f_next;
-          }
-          t = t_leave + nudge;
         }
+        if (s.state != March::kDone) active[still++] = active[i];
       }
-      {
-        if (t_hit >= 0.0 && t_hit < best) {
-          best = t_hit;
-          hit.what = RayHit::What::kGround;
-          hit.box = -1;
-        }
+      n_active = still;
+    }
+
+    for (int k = 0; k < count; ++k) {
+      const March& s = m[k];
+      RayHit& hit = hits[base + k];
+      double best = s.best;
+      if (s.t_hit >= 0.0 && s.t_hit < best) {
+        best = s.t_hit;
+        hit.what = RayHit::What::kGround;
+        hit.box = -1;
+      }
+      if (hit.what != RayHit::What::kNothing) {
+        hit.range = best;
+        hit.p_w = o + best * dirs[base + k];
       }
     }
   }
-  if (hit.what != RayHit::What::kNothing) {
-    hit.range = best;
-    hit.p_w = o + best * d;
-  }
-  return hit;
 }
 
 void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out) const {
@@ -264,6 +381,8 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
   const bool flat = ground.isFlat() && sc.boxes.empty();
   const double h0 = ground.flatHeight();
   Terrain::Sampler sampler(ground);
+  // One texture sampler per textured box, made on first use (benches: half the image).
+  std::vector<std::unique_ptr<Terrain::Sampler>> box_samplers(sc.boxes.size());
 
   // Shadow casters in the world frame at this time.
   struct Caster {
@@ -308,18 +427,64 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
   };
   const double flat_irradiance = sc.light.ambient + sc.light.sun * std::max(0.0, to_sun.z());
 
+  // Shades a ray's hit.
+  auto shade = [&](const Eigen::Vector3d& d, const RayHit& hit, double pixel_angle) {
+    if (hit.what == RayHit::What::kNothing) return sc.light.sky;
+    const Eigen::Vector3d& p = hit.p_w;
+    Eigen::Vector3d n;
+    double albedo;
+    if (hit.what == RayHit::What::kGround) {
+      const double cos0 = std::max(-d.z(), 1e-3);
+      const double footprint = hit.range * pixel_angle / std::sqrt(cos0);
+      n = sampler.normal(p.x(), p.y(), std::max(footprint, ground.finestTexel()));
+      const double cos_inc = std::max(std::fabs(n.dot(d)), 1e-3);
+      albedo = sampler.albedo(p.x(), p.y(), hit.range * pixel_angle / std::sqrt(cos_inc));
+    } else {
+      const BoxObject& box = sc.boxes[static_cast<std::size_t>(hit.box)];
+      const Eigen::Vector3d shift = box.velocity_w * nsToSeconds(t_ns - box.t_ref_ns);
+      const Eigen::Vector3d lo = box.min_w + shift, hi = box.max_w + shift;
+      // Face normal: the axis whose face the point lies on.
+      int axis = 0;
+      double best = kInf;
+      for (int a = 0; a < 3; ++a) {
+        const double dl = std::fabs(p[a] - lo[a]), dh = std::fabs(p[a] - hi[a]);
+        if (dl < best) { best = dl; axis = a; n = Eigen::Vector3d::Zero(); n[a] = -1.0; }
+        if (dh < best) { best = dh; axis = a; n = Eigen::Vector3d::Zero(); n[a] = 1.0; }
+      }
+      albedo = box.albedo;
+      if (box.texture) {
+        auto& face_ptr = box_samplers[static_cast<std::size_t>(hit.box)];
+        if (!face_ptr) face_ptr = std::make_unique<Terrain::Sampler>(*box.texture);
+        Terrain::Sampler& face = *face_ptr;
+        const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+        const double cos_inc = std::max(std::fabs(n.dot(d)), 1e-3);
+        albedo *= static_cast<double>(face.albedo(p[a1] - lo[a1], p[a2] - lo[a2] + 17.0 * axis, hit.range * pixel_angle / std::sqrt(cos_inc)));
+      }
+    }
+    const double irr = sc.light.ambient + sc.light.sun * std::max(0.0, n.dot(to_sun)) * sunVisibility(p);
+    return albedo * irr;
+  };
+
+  // Pixels are cast in groups whose sub-sample rays march together (castRays).
+  const int nss = ss * ss;
+  const int group = std::max(1, 16 / nss);
+  std::vector<Eigen::Vector3d> dirs(static_cast<std::size_t>(group * nss));
+  std::vector<double> angles(dirs.size());
+  std::vector<RayHit> hits(dirs.size());
+  std::vector<int> first(static_cast<std::size_t>(group + 1));
+
   for (int v = row0; v < row1; ++v) {
     float* dst = out.ptr<float>(v);
-    for (int u = 0; u < W; ++u) {
-      const std::size_t pix = static_cast<std::size_t>(v) * W + u;
-      const double pixel_angle = pixel_angle_[pix];
-      const Eigen::Vector3f* rays = &rays_s_[pix * ss * ss];
-      double sum = 0.0;
-      for (int k = 0; k < ss * ss; ++k) {
-        const Eigen::Vector3f& r = rays[k];
-        if (std::isnan(r.z())) continue;  // outside the lens model: black
-        const Eigen::Vector3d d = R * r.cast<double>();
-        if (flat) {
+    if (flat) {
+      for (int u = 0; u < W; ++u) {
+        const std::size_t pix = static_cast<std::size_t>(v) * W + u;
+        const double pixel_angle = pixel_angle_[pix];
+        const Eigen::Vector3f* rays = &rays_s_[pix * nss];
+        double sum = 0.0;
+        for (int k = 0; k < nss; ++k) {
+          const Eigen::Vector3f& r = rays[k];
+          if (std::isnan(r.z())) continue;  // outside the lens model: black
+          const Eigen::Vector3d d = R * r.cast<double>();
           // Fast path: flat ground, no boxes.
           if (d.z() >= -1e-12) {
             sum += sc.light.sky;
@@ -338,46 +503,35 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
                                              : sc.light.ambient + sc.light.sun * std::max(0.0, to_sun.z()) *
                                                                       sunVisibility({px, py, h0});
           sum += a * irr;
-          continue;
         }
-        const RayHit hit = castRay(o, d, t_ns, pixel_angle, sampler);
-        if (hit.what == RayHit::What::kNothing) {
-          sum += sc.light.sky;
-          continue;
-        }
-        const Eigen::Vector3d& p = hit.p_w;
-        Eigen::Vector3d n;
-        double albedo;
-        if (hit.what == RayHit::What::kGround) {
-          const double cos0 = std::max(-d.z(), 1e-3);
-          const double footprint = hit.range * pixel_angle / std::sqrt(cos0);
-          n = sampler.normal(p.x(), p.y(), std::max(footprint, ground.finestTexel()));
-          const double cos_inc = std::max(std::fabs(n.dot(d)), 1e-3);
-          albedo = sampler.albedo(p.x(), p.y(), hit.range * pixel_angle / std::sqrt(cos_inc));
-        } else {
-          const BoxObject& box = sc.boxes[static_cast<std::size_t>(hit.box)];
-          const Eigen::Vector3d shift = box.velocity_w * nsToSeconds(t_ns - box.t_ref_ns);
-          const Eigen::Vector3d lo = box.min_w + shift, hi = box.max_w + shift;
-          // Face normal: the axis whose face the point lies on.
-          int axis = 0;
-          double best = kInf;
-          for (int a = 0; a < 3; ++a) {
-            const double dl = std::fabs(p[a] - lo[a]), dh = std::fabs(p[a] - hi[a]);
-            if (dl < best) { best = dl; axis = a; n = Eigen::Vector3d::Zero(); n[a] = -1.0; }
-            if (dh < best) { best = dh; axis = a; n = Eigen::Vector3d::Zero(); n[a] = 1.0; }
-          }
-          albedo = box.albedo;
-          if (box.texture) {
-            Terrain::Sampler face(*box.texture);  // rare: benches only
-            const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
-            const double cos_inc = std::max(std::fabs(n.dot(d)), 1e-3);
-            albedo *= static_cast<double>(face.albedo(p[a1] - lo[a1], p[a2] - lo[a2] + 17.0 * axis, hit.range * pixel_angle / std::sqrt(cos_inc)));
-          }
-        }
-        const double irr = sc.light.ambient + sc.light.sun * std::max(0.0, n.dot(to_sun)) * sunVisibility(p);
-        sum += albedo * irr;
+        dst[u] = static_cast<float>(sum * inv_n);
       }
-      dst[u] = static_cast<float>(sum * inv_n);
+      continue;
+    }
+    for (int u0 = 0; u0 < W; u0 += group) {
+      const int u1 = std::min(W, u0 + group);
+      int n = 0;
+      for (int u = u0; u < u1; ++u) {
+        const std::size_t pix = static_cast<std::size_t>(v) * W + u;
+        const Eigen::Vector3f* rays = &rays_s_[pix * nss];
+        first[static_cast<std::size_t>(u - u0)] = n;
+        for (int k = 0; k < nss; ++k) {
+          const Eigen::Vector3f& r = rays[k];
+          if (std::isnan(r.z())) continue;  // outside the lens model: black
+          dirs[static_cast<std::size_t>(n)] = R * r.cast<double>();
+          angles[static_cast<std::size_t>(n)] = pixel_angle_[pix];
+          ++n;
+        }
+      }
+      first[static_cast<std::size_t>(u1 - u0)] = n;
+      castRays(o, dirs.data(), angles.data(), n, t_ns, sampler, hits.data());
+      for (int u = u0; u < u1; ++u) {
+        double sum = 0.0;
+        for (int k = first[static_cast<std::size_t>(u - u0)]; k < first[static_cast<std::size_t>(u - u0 + 1)]; ++k)
+          sum += shade(dirs[static_cast<std::size_t>(k)], hits[static_cast<std::size_t>(k)],
+                       angles[static_cast<std::size_t>(k)]);
+        dst[u] = static_cast<float>(sum * inv_n);
+      }
     }
   }
 }

@@ -60,6 +60,10 @@ class Renderer {
  private:
   RayHit castRay(const Eigen::Vector3d& o_w, const Eigen::Vector3d& d_w, TimeNs t_ns,
                  double pixel_angle, Terrain::Sampler& sampler) const;
+  /// Casts n rays from o together (their height-field marches interleaved): the same hits as
+  /// n calls of castRay.
+  void castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* d_w, const double* pixel_angle, int n,
+                TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits) const;
   void renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out) const;
 
   std::shared_ptr<const Scene> scene_;
