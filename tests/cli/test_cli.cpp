@@ -95,3 +95,16 @@ TEST(CliInfo, NonIncreasingStampsNameFileAndLine) {
 }
 
 }  // namespace agrivo::test
+
+namespace agrivo::test {
+
+TEST(CliSimulateExample, PhotoScenarioFileRenders) {
+  const auto dir = scratchDir("cli_photo_example");
+  const std::string yaml = (sourceDir() / "examples/scenarios/lathe-photo-gravel.yaml").string();
+  const CliResult r = runCli("simulate '" + yaml + "' --frames 1 --threads 1 -o '" + dir.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "cam0" / "data" / "1700000000000000000.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "cam1" / "data" / "1700000000000000000.png"));
+}
+
+}  // namespace agrivo::test
