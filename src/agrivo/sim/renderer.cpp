@@ -119,6 +119,7 @@ struct March {
   Eigen::Vector3d d;
   double pixel_angle;
   double t_exit, dxy, stretch;
+  double inv_dx, inv_dy, inv_dz, inv_dxy;  // 1 / d.x etc. (0 where the component is ~0)
   double best;  // nearest hit so far (boxes, max range)
   double tile_x0, tile_y0, tile_x1, tile_y1;  // tile already checked
   int tile_level;
@@ -141,7 +142,7 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
   const Terrain& ground = *sc.ground;
   const double hmax = ground.maxHeight(), hmin = ground.minHeight();
   const bool flat = ground.isFlat();
-  const double sampler_tile_texels = ground.options().tile_texels;
+  const double inv_tile_texels = 1.0 / ground.options().tile_texels;
   const int refine_iterations = options_.refine_iterations;
   const double march_step_texels = options_.march_step_texels, march_step_pixels = options_.march_step_pixels;
   constexpr int kPacket = 16;
@@ -169,19 +170,26 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
         const double tmax = sampler.tileMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
         if (p.z() > tmax) {
           double t_tile = s.t_exit;
-          if (d.x() > 1e-15) t_tile = std::min(t_tile, t + (bx1 - p.x()) / d.x());
-          if (d.x() < -1e-15) t_tile = std::min(t_tile, t + (bx0 - p.x()) / d.x());
-          if (d.y() > 1e-15) t_tile = std::min(t_tile, t + (by1 - p.y()) / d.y());
-          if (d.y() < -1e-15) t_tile = std::min(t_tile, t + (by0 - p.y()) / d.y());
-          const double t_below_tile = (tmax - o.z()) / d.z();
-          const double texel_t = (bx1 - bx0) / sampler_tile_texels;
-          const double nudge_t = s.dxy > 1e-12 ? 1e-4 * texel_t / s.dxy : 1e-9;
+          if (d.x() > 1e-15) t_tile = std::min(t_tile, t + (bx1 - p.x()) * s.inv_dx);
+          if (d.x() < -1e-15) t_tile = std::min(t_tile, t + (bx0 - p.x()) * s.inv_dx);
+          if (d.y() > 1e-15) t_tile = std::min(t_tile, t + (by1 - p.y()) * s.inv_dy);
+          if (d.y() < -1e-15) t_tile = std::min(t_tile, t + (by0 - p.y()) * s.inv_dy);
+          const double t_below_tile = (tmax - o.z()) * s.inv_dz;
+          const double texel_t = (bx1 - bx0) * inv_tile_texels;
+          const double nudge_t = s.dxy > 1e-12 ? 1e-4 * texel_t * s.inv_dxy : 1e-9;
           if (t_below_tile >= t_tile) {
             t = t_tile + nudge_t;
             continue;
           }
           if (t_below_tile > t) {
+            // Down to the tile's maximum, still inside this tile: it need not be looked at
+            // again unless the level changed on the way.
             t = t_below_tile;
+            s.tile_x0 = bx0;
+            s.tile_y0 = by0;
+            s.tile_x1 = bx1;
+            s.tile_y1 = by1;
+            s.tile_level = level;
             continue;
           }
         }
@@ -193,15 +201,15 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
       }
       const double bmax = sampler.blockMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
       double t_leave = s.t_exit;
-      if (d.x() > 1e-15) t_leave = std::min(t_leave, t + (bx1 - p.x()) / d.x());
-      if (d.x() < -1e-15) t_leave = std::min(t_leave, t + (bx0 - p.x()) / d.x());
-      if (d.y() > 1e-15) t_leave = std::min(t_leave, t + (by1 - p.y()) / d.y());
-      if (d.y() < -1e-15) t_leave = std::min(t_leave, t + (by0 - p.y()) / d.y());
-      const double texel = (bx1 - bx0) / Terrain::kBlock;
-      const double nudge = s.dxy > 1e-12 ? 1e-4 * texel / s.dxy : 1e-9;
+      if (d.x() > 1e-15) t_leave = std::min(t_leave, t + (bx1 - p.x()) * s.inv_dx);
+      if (d.x() < -1e-15) t_leave = std::min(t_leave, t + (bx0 - p.x()) * s.inv_dx);
+      if (d.y() > 1e-15) t_leave = std::min(t_leave, t + (by1 - p.y()) * s.inv_dy);
+      if (d.y() < -1e-15) t_leave = std::min(t_leave, t + (by0 - p.y()) * s.inv_dy);
+      const double texel = (bx1 - bx0) * (1.0 / Terrain::kBlock);
+      const double nudge = s.dxy > 1e-12 ? 1e-4 * texel * s.inv_dxy : 1e-9;
       double t0 = t;
       if (p.z() > bmax) {
-        const double t_below = (bmax - o.z()) / d.z();
+        const double t_below = (bmax - o.z()) * s.inv_dz;
         if (t_below >= t_leave) {  // above everything in this block
           t = t_leave + nudge;
           continue;
@@ -211,7 +219,7 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
       // Inside the block, steps of a fraction of a texel or of the sub-sample's footprint
       // (stretched along the ray at grazing incidence).
       const double step_m = std::max(march_step_texels * texel, march_step_pixels * footprint * s.stretch);
-      s.dt = s.dxy > 1e-12 ? step_m / s.dxy : t_leave - t0;
+      s.dt = s.dxy > 1e-12 ? step_m * s.inv_dxy : t_leave - t0;
       s.level = level;
       s.t_leave = t_leave;
       s.nudge = nudge;
@@ -287,7 +295,11 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
             s.d = d;
             s.pixel_angle = pixel_angles[base + k];
             s.t_exit = t_exit;
-            s.dxy = std::hypot(d.x(), d.y());
+            s.dxy = std::sqrt(d.x() * d.x() + d.y() * d.y());  // |d| = 1: no overflow
+            s.inv_dx = std::fabs(d.x()) > 1e-15 ? 1.0 / d.x() : 0.0;
+            s.inv_dy = std::fabs(d.y()) > 1e-15 ? 1.0 / d.y() : 0.0;
+            s.inv_dz = 1.0 / d.z();  // d.z < -1e-12 here
+            s.inv_dxy = s.dxy > 1e-12 ? 1.0 / s.dxy : 0.0;
             s.stretch = 1.0 / std::max(-d.z(), 0.05);
             s.tile_x0 = s.tile_y0 = 0;
             s.tile_x1 = s.tile_y1 = -1;

@@ -84,7 +84,17 @@ std::shared_ptr<const Terrain::Tile> Terrain::tile(int level, std::int64_t ix, s
   req.y0 = static_cast<double>(iy) * n * texel;
   req.texel_m = texel;
   req.n = m;
-  material_->fillTile(req, t->albedo.data(), t->height.data());
+  {
+    // The material fills row by row (index j * m + i); the tile keeps columns (i * m + j).
+    std::vector<float> a_rows(static_cast<std::size_t>(m) * m), h_rows(a_rows.size());
+    material_->fillTile(req, a_rows.data(), h_rows.data());
+    for (int j = 0; j < m; ++j)
+      for (int i = 0; i < m; ++i) {
+        const std::size_t src = static_cast<std::size_t>(j) * m + i, dst = static_cast<std::size_t>(i) * m + j;
+        t->albedo[dst] = a_rows[src];
+        t->height[dst] = h_rows[src];
+      }
+  }
   // Block maxima: a block's cells have lower corners k in [b*B, b*B + B) and read texels up
   // to b*B + B, so the maximum runs over B + 1 texels in each direction.
   const int nb = n / kBlock;
@@ -94,7 +104,7 @@ std::shared_ptr<const Terrain::Tile> Terrain::tile(int level, std::int64_t ix, s
       float mx = -1e30f;
       for (int j = bj * kBlock; j <= bj * kBlock + kBlock; ++j)
         for (int i = bi * kBlock; i <= bi * kBlock + kBlock; ++i)
-          mx = std::max(mx, t->height[static_cast<std::size_t>(j) * m + i]);
+          mx = std::max(mx, t->height[static_cast<std::size_t>(i) * m + j]);
       t->block_max[static_cast<std::size_t>(bj) * nb + bi] = mx;
     }
   t->max_height = *std::max_element(t->block_max.begin(), t->block_max.end());
@@ -109,8 +119,11 @@ std::shared_ptr<const Terrain::Tile> Terrain::tile(int level, std::int64_t ix, s
 Terrain::Sampler::Sampler(const Terrain& terrain) : terrain_(terrain), slots_(4096) {
   shift_ = 0;
   while ((1 << shift_) < terrain.options_.tile_texels) ++shift_;
-  for (int l = 0; l < terrain.options_.levels; ++l)
+  for (int l = 0; l < terrain.options_.levels; ++l) {
     inv_texel_.push_back(1.0 / (terrain.texel0_ * std::ldexp(1.0, l)));
+    texel_.push_back(1.0 / inv_texel_.back());  // as the block bounds used before
+  }
+  max_level_ = static_cast<double>(terrain.options_.levels - 1);
   last_.resize(static_cast<std::size_t>(terrain.options_.levels));
 }
 
@@ -139,8 +152,8 @@ Eigen::Vector3d Terrain::Sampler::normal(double x, double y, double scale_m) {
   const double ax = gx - static_cast<double>(gi), ay = gy - static_cast<double>(gj);
   const std::int64_t mask = n - 1;
   const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
-  const float* r0 = t.height.data() + static_cast<std::size_t>(gj & mask) * stride + static_cast<std::size_t>(gi & mask);
-  const double v00 = r0[0], v10 = r0[1], v01 = r0[stride], v11 = r0[stride + 1];
+  const float* c0 = t.height.data() + static_cast<std::size_t>(gi & mask) * stride + static_cast<std::size_t>(gj & mask);
+  const double v00 = c0[0], v10 = c0[stride], v01 = c0[1], v11 = c0[stride + 1];
   const double dzdx = ((v10 - v00) * (1.0 - ay) + (v11 - v01) * ay) * inv;
   const double dzdy = ((v01 - v00) * (1.0 - ax) + (v11 - v10) * ax) * inv;
   return Eigen::Vector3d(-dzdx, -dzdy, 1.0).normalized();

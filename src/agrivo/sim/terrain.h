@@ -11,6 +11,7 @@
 #include <cmath>
 #include <atomic>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <unordered_map>
@@ -40,9 +41,12 @@ class Terrain {
   static constexpr int kBlock = 8;
   /// A tile stores (n + 1) x (n + 1) texels: its own n x n plus the first row and column of
   /// its neighbours, so that every bilinear lookup inside the tile reads only this tile.
+  /// Texels are stored column by column (x-major, index i * (n + 1) + j): a camera looking
+  /// along the vehicle's x axis sweeps each image row across y, so consecutive samples read
+  /// neighbouring floats of the same two columns instead of a new pair of rows each.
   struct Tile {
-    std::vector<float> albedo;     ///< (n + 1)^2, index j * (n + 1) + i
-    std::vector<float> height;     ///< (n + 1)^2 (m)
+    std::vector<float> albedo;     ///< (n + 1)^2, texel (i, j) at index i * (n + 1) + j
+    std::vector<float> height;     ///< (n + 1)^2 (m), the same layout
     std::vector<float> block_max;  ///< (n / kBlock)^2: max height of the bilinear surface over
                                    ///< the cells whose lower corner lies in the block (m)
     float max_height = 0.f;        ///< max of block_max: the whole tile's bilinear surface (m)
@@ -111,6 +115,8 @@ class Terrain {
     };
     std::vector<Last> last_;
     std::vector<double> inv_texel_;  ///< 1 / texel size of each level
+    std::vector<double> texel_;      ///< texel size of each level (m)
+    double max_level_ = 0.0;         ///< levels - 1
   };
 
  private:
@@ -152,12 +158,18 @@ inline double Terrain::Sampler::levelFor(double footprint_m) const {
   // log2(footprint / texel0) with a piecewise-linear log2 (exact at powers of two, within
   // 0.09 of a level between them): the level only sets the blend between mip levels, and a
   // monotonic, continuous approximation keeps the filtering smooth at a tenth of the cost.
+  // With r = m * 2^e, m in [1, 2): log2 r ~ e + (m - 1), read off the IEEE-754 bits (the
+  // same value as frexp would give, without the libm call). r > 1 is finite or +inf.
   const double r = footprint_m * inv_texel_[0];
   if (!(r > 1.0)) return 0.0;
-  int e = 0;
-  const double m = std::frexp(r, &e);  // r = m * 2^e, m in [0.5, 1)
-  const double l = (e - 1) + (2.0 * m - 1.0);
-  return std::min(l, static_cast<double>(terrain_.options_.levels - 1));
+  std::uint64_t bits;
+  std::memcpy(&bits, &r, sizeof bits);
+  const int e = static_cast<int>(bits >> 52) - 1023;  // sign bit is 0
+  const std::uint64_t mant_bits = (bits & 0x000FFFFFFFFFFFFFull) | 0x3FF0000000000000ull;
+  double m;
+  std::memcpy(&m, &mant_bits, sizeof m);
+  const double l = e + (m - 1.0);
+  return std::min(l, max_level_);
 }
 
 inline float Terrain::Sampler::bilinear(int level, double x, double y, int channel) {
@@ -173,9 +185,10 @@ inline float Terrain::Sampler::bilinear(int level, double x, double y, int chann
   // Arithmetic shift: floor division by the tile size, also for negative coordinates.
   const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
   const float* d = channel == 0 ? t.albedo.data() : t.height.data();
-  const float* r0 = d + static_cast<std::size_t>(gj & mask) * stride + static_cast<std::size_t>(gi & mask);
-  const float top = r0[0] + ax * (r0[1] - r0[0]);
-  const float bot = r0[stride] + ax * (r0[stride + 1] - r0[stride]);
+  const float* c0 = d + static_cast<std::size_t>(gi & mask) * stride + static_cast<std::size_t>(gj & mask);
+  const float v00 = c0[0], v10 = c0[stride], v01 = c0[1], v11 = c0[stride + 1];
+  const float top = v00 + ax * (v10 - v00);
+  const float bot = v01 + ax * (v11 - v01);
   return top + ay * (bot - top);
 }
 
@@ -189,7 +202,7 @@ inline float Terrain::Sampler::blockMax(int level, double x, double y, double* x
   const int bi = static_cast<int>((gi & mask) / kBlock), bj = static_cast<int>((gj & mask) / kBlock);
   // Cells with lower corner texel k span [(k + 0.5) texel, (k + 1.5) texel).
   const std::int64_t ki = (gi & ~std::int64_t{kBlock - 1}), kj = (gj & ~std::int64_t{kBlock - 1});
-  const double texel = 1.0 / inv;
+  const double texel = texel_[static_cast<std::size_t>(level)];
   *x0 = (static_cast<double>(ki) + 0.5) * texel;
   *y0 = (static_cast<double>(kj) + 0.5) * texel;
   *x1 = *x0 + kBlock * texel;
@@ -204,7 +217,7 @@ inline float Terrain::Sampler::tileMax(int level, double x, double y, double* x0
   const std::int64_t gi = floorToInt(x * inv - 0.5), gj = floorToInt(y * inv - 0.5);
   const std::int64_t ti = gi >> shift_, tj = gj >> shift_;
   const Tile& t = fetch(level, ti, tj);
-  const double texel = 1.0 / inv;
+  const double texel = texel_[static_cast<std::size_t>(level)];
   *x0 = (static_cast<double>(ti * n) + 0.5) * texel;
   *y0 = (static_cast<double>(tj * n) + 0.5) * texel;
   *x1 = *x0 + n * texel;
