@@ -400,7 +400,7 @@ TEST(Sequence, KittiMountingFromOptionsOrUnknown) {
 TEST(Sequence, KittiBadFiles) {
   const fs::path seq_dir = makeKitti(test::scratchDir("seq_kitti_bad"), 3, 64, 20);
   writeFile(seq_dir / "times.txt", "0.0\n0.1\n0.1\n");
-  expectIoError([&] { openSequence(seq_dir); }, {"times.txt:3", "not later"});
+  expectIoError([&] { openSequence(seq_dir); }, {"times.txt:3", "not increasing"});
   writeFile(seq_dir / "times.txt", "0.0\n0.1\n0.2\n");
   writeFile(seq_dir / "calib.txt", "P0: 1 2 3\n");
   expectIoError([&] { openSequence(seq_dir); }, {"calib.txt:1", "P0", "12 values"});

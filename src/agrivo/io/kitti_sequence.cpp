@@ -15,6 +15,7 @@
 
 #include "agrivo/core/error.h"
 #include "agrivo/io/sequence_detail.h"
+#include "agrivo/io/trajectory_io.h"
 
 namespace agrivo::detail {
 namespace fs = std::filesystem;
@@ -61,25 +62,9 @@ std::map<std::string, Projection> readKittiCalib(const fs::path& file) {
   return out;
 }
 
+// KITTI's times.txt: one time in seconds per line (readTimesFile), at least one frame.
 std::vector<TimeNs> readKittiTimes(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw IoError(file.string(), 0, "cannot open file for reading");
-  std::vector<TimeNs> t;
-  std::string raw;
-  int line = 0;
-  while (std::getline(in, raw)) {
-    ++line;
-    const std::string_view s = trim(raw);
-    if (s.empty()) continue;
-    const std::optional<TimeNs> v = parseSecondsToNs(s);
-    if (!v)
-      throw IoError(file.string(), line,
-                    "expected a time in seconds, got '" + std::string(s) + "'");
-    if (!t.empty() && *v <= t.back())
-      throw IoError(file.string(), line,
-                    "time " + std::string(s) + " s is not later than the one before");
-    t.push_back(*v);
-  }
+  std::vector<TimeNs> t = readTimesFile(file);
   if (t.empty()) throw IoError(file.string(), 0, "no frames listed");
   return t;
 }
