@@ -9,29 +9,15 @@
 #include "agrivo/core/error.h"
 #include "agrivo/geometry/angles.h"
 #include "agrivo/io/calibration_io.h"
+#include "io/io_test_util.h"
 #include "test_paths.h"
 
 namespace agrivo {
 namespace {
 namespace fs = std::filesystem;
 
-void writeFile(const fs::path& p, const std::string& text) {
-  std::ofstream out(p, std::ios::binary);
-  out << text;
-}
-
-// Runs f, expects an IoError whose what() contains every needle.
-template <typename F>
-void expectIoError(F&& f, const std::vector<std::string>& needles) {
-  try {
-    f();
-    ADD_FAILURE() << "expected IoError";
-  } catch (const IoError& e) {
-    for (const std::string& n : needles)
-      EXPECT_NE(std::string(e.what()).find(n), std::string::npos)
-          << "message '" << e.what() << "' lacks '" << n << "'";
-  }
-}
+using test::expectIoError;
+using test::writeFile;
 
 const char* kSensorYaml = R"(%YAML:1.0
 sensor_type: camera

@@ -10,29 +10,15 @@
 #include "agrivo/core/error.h"
 #include "agrivo/geometry/angles.h"
 #include "agrivo/io/sequence.h"
+#include "io/io_test_util.h"
 #include "test_paths.h"
 
 namespace agrivo {
 namespace {
 namespace fs = std::filesystem;
 
-void writeFile(const fs::path& p, const std::string& text) {
-  fs::create_directories(p.parent_path());
-  std::ofstream out(p, std::ios::binary);
-  out << text;
-}
-
-template <typename F>
-void expectIoError(F&& f, const std::vector<std::string>& needles) {
-  try {
-    f();
-    ADD_FAILURE() << "expected IoError";
-  } catch (const IoError& e) {
-    for (const std::string& n : needles)
-      EXPECT_NE(std::string(e.what()).find(n), std::string::npos)
-          << "message '" << e.what() << "' lacks '" << n << "'";
-  }
-}
+using test::expectIoError;
+using test::writeFile;
 
 // A gray test image whose pixel (0, 0) holds the frame number.
 cv::Mat testImage(int w, int h, int k, int channels = 1) {

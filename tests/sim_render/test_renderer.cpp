@@ -5,6 +5,7 @@
 
 #include "agrivo/core/error.h"
 
+#include "ecc_shift.h"
 #include "render_fixtures.h"
 
 namespace agrivo::sim::test {
@@ -16,19 +17,7 @@ cv::Mat toDouble(const cv::Mat& m) {
   return d;
 }
 
-// Sub-pixel translation s of b relative to a (b(p + s) = a(p)), by maximising the enhanced
-// correlation coefficient (cv::findTransformECC) from an initial guess.
-cv::Point2d shiftBetween(const cv::Mat& a, const cv::Mat& b, cv::Point2d guess = {0, 0}) {
-  cv::Mat warp = (cv::Mat_<float>(2, 3) << 1, 0, static_cast<float>(guess.x), 0, 1,
-                  static_cast<float>(guess.y));
-  cv::Mat fa, fb;
-  a.convertTo(fa, CV_32F);
-  b.convertTo(fb, CV_32F);
-  cv::findTransformECC(fa, fb, warp, cv::MOTION_TRANSLATION,
-                       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-6),
-                       cv::noArray(), 1);
-  return {warp.at<float>(0, 2), warp.at<float>(1, 2)};
-}
+using agrivo::test::shiftBetween;  // ecc_shift.h
 
 // Refines a residual shift by NCC over a fine grid: the peak of NCC(a, b shifted by s).
 double nccAt(const cv::Mat& a, const cv::Mat& b) {

@@ -22,6 +22,7 @@
 #include "agrivo/io/trajectory_io.h"
 #include "agrivo/sim/scenario.h"
 #include "agrivo/sim/sequence_sim.h"
+#include "ecc_shift.h"
 #include "test_paths.h"
 #ifdef AGRIVO_CLI_PATH
 #include "cli/cli_runner.h"
@@ -39,18 +40,7 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
-// Sub-pixel translation s with b(p + s) = a(p), by cv::findTransformECC from a guess.
-cv::Point2d shiftBetween(const cv::Mat& a, const cv::Mat& b, cv::Point2d guess) {
-  cv::Mat warp = (cv::Mat_<float>(2, 3) << 1, 0, static_cast<float>(guess.x), 0, 1,
-                  static_cast<float>(guess.y));
-  cv::Mat fa, fb;
-  a.convertTo(fa, CV_32F);
-  b.convertTo(fb, CV_32F);
-  cv::findTransformECC(fa, fb, warp, cv::MOTION_TRANSLATION,
-                       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-6),
-                       cv::noArray(), 1);
-  return {warp.at<float>(0, 2), warp.at<float>(1, 2)};
-}
+using agrivo::test::shiftBetween;  // ecc_shift.h
 
 cv::Mat undistort(const cv::Mat& img, const Camera& cam) {
   if (cam.model == DistortionModel::kNone) return img;

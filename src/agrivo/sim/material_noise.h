@@ -14,17 +14,12 @@
 #include <cstdint>
 #include <vector>
 
+#include "agrivo/core/hash.h"
 #include "agrivo/sim/material.h"
 
 namespace agrivo::sim {
 
-/// splitmix64 finaliser: a good 64-bit mixing function.
-inline std::uint64_t mix64(std::uint64_t z) {
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
+using agrivo::mix64;  // splitmix64 step (agrivo/core/hash.h)
 
 /// Hash of a seed and two signed lattice indices.
 inline std::uint64_t hash2(std::uint64_t seed, std::int64_t a, std::int64_t b) {

@@ -10,6 +10,7 @@
 
 #include "agrivo/camera/ground_plane.h"
 #include "agrivo/core/error.h"
+#include "agrivo/core/hash.h"
 #include "agrivo/geometry/angles.h"
 
 namespace agrivo::sim {
@@ -111,15 +112,9 @@ void Scenario::validate() const {
 // ---- seeds ----
 
 std::uint64_t subSeed(std::uint64_t seed, SeedUse use, std::uint64_t index) {
-  auto mix = [](std::uint64_t z) {
-    z += 0x9E3779B97F4A7C15ull;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  };
-  std::uint64_t h = mix(seed);
-  h = mix(h ^ static_cast<std::uint64_t>(use));
-  h = mix(h ^ index);
+  std::uint64_t h = mix64(seed);
+  h = mix64(h ^ static_cast<std::uint64_t>(use));
+  h = mix64(h ^ index);
   return h ? h : 1;
 }
 

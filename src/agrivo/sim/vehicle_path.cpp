@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "agrivo/core/check.h"
+#include "agrivo/core/hash.h"
 #include "agrivo/core/error.h"
 #include "agrivo/geometry/angles.h"
 
@@ -102,18 +103,6 @@ TimeNs segmentDurationNs(std::size_t i, const Segment& s) {
 TimeNs stepPeriodNs(const Segment& s) {
   return static_cast<TimeNs>(std::llround(s.step_period_s * 1e9));
 }
-
-// splitmix64: a tiny, portable generator (std distributions differ between libraries).
-struct SplitMix64 {
-  std::uint64_t state;
-  std::uint64_t next() {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
-};
 
 double toSeconds(TimeNs t_ns) { return static_cast<double>(t_ns) * 1e-9; }
 
