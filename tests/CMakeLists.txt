@@ -2,7 +2,8 @@
 # with agrivo_add_test(). Tests write what they generate under ${CMAKE_BINARY_DIR}/test_tmp.
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_tmp)
 # -DAGRIVO_TEST_MODULES="io;cli" builds only some test folders (all by default).
-set(AGRIVO_ALL_TEST_MODULES core geometry camera io eval sim sim_render sim_path sim_scenario cli)
+set(AGRIVO_ALL_TEST_MODULES core geometry camera io eval sim sim_render sim_path sim_scenario
+    odometry odometry_mono odometry_stereo calib cli)
 if(NOT AGRIVO_TEST_MODULES)
   set(AGRIVO_TEST_MODULES ${AGRIVO_ALL_TEST_MODULES})
 endif()

@@ -15,5 +15,7 @@ struct Context {
 void addEvalCommand(CLI::App& app, Context& ctx);  // cmd_eval.cpp
 void addInfoCommand(CLI::App& app, Context& ctx);  // cmd_info.cpp
 void addSimulateCommand(CLI::App& app, Context& ctx);  // cmd_simulate.cpp
+void addOdometryCommand(CLI::App& app, Context& ctx);  // cmd_odometry.cpp
+void addCalibrateCommand(CLI::App& app, Context& ctx);  // cmd_calibrate.cpp
 
 }  // namespace agrivo::cli

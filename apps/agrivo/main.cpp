@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
   agrivo::cli::addEvalCommand(app, ctx);
   agrivo::cli::addInfoCommand(app, ctx);
   agrivo::cli::addSimulateCommand(app, ctx);
+  agrivo::cli::addOdometryCommand(app, ctx);
+  agrivo::cli::addCalibrateCommand(app, ctx);
 
   try {
     app.parse(argc, argv);

@@ -6,5 +6,5 @@ if(NOT AGRIVO_IO_SOURCES)
 endif()
 agrivo_add_library(io
   SOURCES ${AGRIVO_IO_SOURCES}
-  PUBLIC_DEPS agrivo::camera agrivo::geometry agrivo::sim opencv_core
+  PUBLIC_DEPS agrivo::camera agrivo::geometry agrivo::sim agrivo::odometry opencv_core
   PRIVATE_DEPS yaml-cpp opencv_imgproc opencv_imgcodecs opencv_videoio Threads::Threads)
