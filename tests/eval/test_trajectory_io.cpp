@@ -61,6 +61,23 @@ TEST(TrajectoryIo, RoundTripTumKeepsNanoseconds) {
   EXPECT_EQ(first.substr(0, 20), "1403715273.262142976");
 }
 
+TEST(TrajectoryIo, StreamingWriterKeepsEveryRowWrittenSoFar) {
+  const auto dir = test::scratchDir("trajio_stream");
+  const Trajectory t = sample();
+  TrajectoryWriter out(dir / "s.tum");
+  EXPECT_EQ(out.format(), TrajectoryFormat::kTum);
+  for (std::size_t i = 0; i < 5; ++i) out.write(t[i]);
+  // Not closed yet (as in a run that is killed now): the five rows are already on disk.
+  const LoadedTrajectory partial = readTrajectory(dir / "s.tum");
+  ASSERT_EQ(partial.trajectory.size(), 5u);
+  for (std::size_t i = 5; i < t.size(); ++i) out.write(t[i]);
+  out.close();
+  EXPECT_EQ(out.rows(), t.size());
+  expectSame(t, readTrajectory(dir / "s.tum").trajectory);
+  EXPECT_THROW(out.write(t[0]), InvalidArgument);
+  EXPECT_THROW(TrajectoryWriter(dir / "no_such_dir" / "x.tum"), IoError);
+}
+
 TEST(TrajectoryIo, RoundTripEurocAndKitti) {
   const auto dir = test::scratchDir("trajio_rt");
   const Trajectory t = sample();

@@ -319,51 +319,86 @@ LoadedTrajectory readTrajectory(const std::filesystem::path& file,
   return out;
 }
 
+namespace {
+
+TrajectoryFormat resolveWriteFormat(const std::filesystem::path& file, TrajectoryFormat format) {
+  if (format != TrajectoryFormat::kAuto) return format;
+  const std::string ext = lower(file.extension().string());
+  return ext == ".csv"                      ? TrajectoryFormat::kEuroc
+         : ext == ".kitti" || ext == ".txt" ? TrajectoryFormat::kKitti
+                                            : TrajectoryFormat::kTum;
+}
+
+}  // namespace
+
+TrajectoryWriter::TrajectoryWriter(const std::filesystem::path& file, TrajectoryFormat format,
+                                   std::size_t flush_every)
+    : file_(file),
+      format_(resolveWriteFormat(file, format)),
+      flush_every_(flush_every == 0 ? 1 : flush_every),
+      out_(std::make_unique<std::ofstream>(file)) {
+  if (!*out_) throw IoError(file.string(), 0, "cannot open file for writing");
+  if (format_ == TrajectoryFormat::kTum) *out_ << "# t[s] x y z qx qy qz qw\n";
+  if (format_ == TrajectoryFormat::kEuroc)
+    *out_ << "#timestamp [ns], p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], "
+             "q_RS_y [], q_RS_z []\n";
+  out_->flush();
+  if (!*out_) throw IoError(file.string(), 0, "write failed");
+}
+
+TrajectoryWriter::~TrajectoryWriter() {
+  if (out_) out_->flush();  // never throws from a destructor; close() reports errors
+}
+
+void TrajectoryWriter::write(const StampedPose& p, std::int64_t frame_id) {
+  if (!out_) throw InvalidArgument("TrajectoryWriter::write after close()");
+  std::ofstream& out = *out_;
+  const Eigen::Vector3d& t = p.T_w_b.translation();
+  const Eigen::Quaterniond& q = p.T_w_b.quaternion();
+  switch (format_) {
+    case TrajectoryFormat::kTum:
+      out << fmt::format("{} {} {} {} {} {} {} {}\n", formatSecondsNs(p.t_ns), t.x(), t.y(), t.z(),
+                         q.x(), q.y(), q.z(), q.w());
+      break;
+    case TrajectoryFormat::kEuroc:
+      out << fmt::format("{},{},{},{},{},{},{},{}\n", p.t_ns, t.x(), t.y(), t.z(), q.w(), q.x(),
+                         q.y(), q.z());
+      break;
+    case TrajectoryFormat::kKittiIndexed:
+      out << (frame_id < 0 ? static_cast<std::int64_t>(rows_) : frame_id) << ' ';
+      [[fallthrough]];
+    case TrajectoryFormat::kKitti: {
+      const Eigen::Matrix<double, 3, 4> M = p.T_w_b.matrix3x4();
+      for (int row = 0; row < 3; ++row)
+        for (int col = 0; col < 4; ++col)
+          out << fmt::format("{}{}", M(row, col), row == 2 && col == 3 ? "\n" : " ");
+      break;
+    }
+    case TrajectoryFormat::kAuto:
+      break;
+  }
+  ++rows_;
+  if (rows_ % flush_every_ == 0) out.flush();
+  if (!out) throw IoError(file_.string(), 0, "write failed");
+}
+
+void TrajectoryWriter::close() {
+  if (!out_) return;
+  out_->flush();
+  const bool ok = static_cast<bool>(*out_);
+  out_->close();
+  out_.reset();
+  if (!ok) throw IoError(file_.string(), 0, "write failed");
+}
+
 void writeTrajectory(const std::filesystem::path& file, const Trajectory& trajectory,
                      TrajectoryFormat format, const std::vector<std::int64_t>& frame_ids) {
-  if (format == TrajectoryFormat::kAuto) {
-    const std::string ext = lower(file.extension().string());
-    format = ext == ".csv"                      ? TrajectoryFormat::kEuroc
-             : ext == ".kitti" || ext == ".txt" ? TrajectoryFormat::kKitti
-                                                : TrajectoryFormat::kTum;
-  }
   if (!frame_ids.empty() && frame_ids.size() != trajectory.size())
     throw InvalidArgument("writeTrajectory: frame_ids must be empty or one per pose");
-  std::ofstream out(file);
-  if (!out) throw IoError(file.string(), 0, "cannot open file for writing");
-  if (format == TrajectoryFormat::kTum) out << "# t[s] x y z qx qy qz qw\n";
-  if (format == TrajectoryFormat::kEuroc)
-    out << "#timestamp [ns], p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], "
-           "q_RS_y [], q_RS_z []\n";
-  for (std::size_t i = 0; i < trajectory.size(); ++i) {
-    const StampedPose& p = trajectory[i];
-    const Eigen::Vector3d& t = p.T_w_b.translation();
-    const Eigen::Quaterniond& q = p.T_w_b.quaternion();
-    switch (format) {
-      case TrajectoryFormat::kTum:
-        out << fmt::format("{} {} {} {} {} {} {} {}\n", formatSecondsNs(p.t_ns), t.x(), t.y(),
-                           t.z(), q.x(), q.y(), q.z(), q.w());
-        break;
-      case TrajectoryFormat::kEuroc:
-        out << fmt::format("{},{},{},{},{},{},{},{}\n", p.t_ns, t.x(), t.y(), t.z(), q.w(), q.x(),
-                           q.y(), q.z());
-        break;
-      case TrajectoryFormat::kKittiIndexed:
-        out << (frame_ids.empty() ? static_cast<std::int64_t>(i) : frame_ids[i]) << ' ';
-        [[fallthrough]];
-      case TrajectoryFormat::kKitti: {
-        const Eigen::Matrix<double, 3, 4> M = p.T_w_b.matrix3x4();
-        for (int row = 0; row < 3; ++row)
-          for (int col = 0; col < 4; ++col)
-            out << fmt::format("{}{}", M(row, col), row == 2 && col == 3 ? "\n" : " ");
-        break;
-      }
-      case TrajectoryFormat::kAuto:
-        break;
-    }
-  }
-  out.flush();
-  if (!out) throw IoError(file.string(), 0, "write failed");
+  TrajectoryWriter out(file, format, trajectory.size() + 1);
+  for (std::size_t i = 0; i < trajectory.size(); ++i)
+    out.write(trajectory[i], frame_ids.empty() ? static_cast<std::int64_t>(i) : frame_ids[i]);
+  out.close();
 }
 
 }  // namespace agrivo

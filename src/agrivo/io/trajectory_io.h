@@ -15,6 +15,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -87,5 +89,40 @@ std::vector<TimeNs> readTimesFile(const std::filesystem::path& file);
 /// Throws IoError when the file cannot be written.
 void writeTrajectory(const std::filesystem::path& file, const Trajectory& trajectory,
                      TrajectoryFormat format, const std::vector<std::int64_t>& frame_ids = {});
+
+/// Writes a trajectory pose by pose, as writeTrajectory() does at once (same formats, same
+/// text), for a run that produces poses as it goes: each row is flushed to the file when it is
+/// written (every flush_every rows), so a run that is killed keeps the rows written so far.
+///
+///   TrajectoryWriter out("run.tum");             // format from the extension, as writeTrajectory
+///   for (...) out.write({t_ns, T_w_b});
+///   out.close();                                  // throws IoError when a write failed
+class TrajectoryWriter {
+ public:
+  /// Opens (truncates) the file and writes the header line. kAuto: from the extension.
+  /// Throws IoError when the file cannot be opened.
+  explicit TrajectoryWriter(const std::filesystem::path& file,
+                            TrajectoryFormat format = TrajectoryFormat::kAuto,
+                            std::size_t flush_every = 1);
+  ~TrajectoryWriter();
+  TrajectoryWriter(const TrajectoryWriter&) = delete;
+  TrajectoryWriter& operator=(const TrajectoryWriter&) = delete;
+
+  /// Appends one pose. frame_id is used by kKittiIndexed (the row number when negative).
+  /// Throws IoError when the write fails (disk full, ...).
+  void write(const StampedPose& pose, std::int64_t frame_id = -1);
+  /// Flushes and closes the file; throws IoError when a write failed. Idempotent.
+  void close();
+  std::size_t rows() const { return rows_; }  ///< poses written
+  TrajectoryFormat format() const { return format_; }
+  const std::filesystem::path& file() const { return file_; }
+
+ private:
+  std::filesystem::path file_;
+  TrajectoryFormat format_;
+  std::size_t flush_every_;
+  std::size_t rows_ = 0;
+  std::unique_ptr<std::ofstream> out_;
+};
 
 }  // namespace agrivo
