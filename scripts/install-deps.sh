@@ -10,6 +10,7 @@ PACKAGES=(
   libopencv-dev        # core imgproc imgcodecs videoio calib3d features2d video
   libeigen3-dev libyaml-cpp-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  python3              # scripts/eval-odometry.sh reads agrivo eval --json
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

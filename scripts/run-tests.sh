@@ -2,7 +2,9 @@
 # The whole test suite, as CI runs it:
 #   1. Release build with warnings as errors, all tests through CTest;
 #   2. the installed CMake package used by a tiny consumer project (find_package(agrivo));
-#   3. an AddressSanitizer + UndefinedBehaviorSanitizer build of the tests, run through CTest.
+#   3. an AddressSanitizer + UndefinedBehaviorSanitizer build of the tests, run through CTest,
+#      without the tests labelled 'acceptance' (whole simulated sequences through an odometer:
+#      they measure accuracy, which the sanitizers do not change, at 10-50x the cost).
 # Usage: scripts/run-tests.sh [--no-sanitize]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -34,6 +36,6 @@ if [ "$SANITIZE" = 1 ]; then
   ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0:abort_on_error=1:strict_string_checks=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions="$ROOT/scripts/lsan.supp" \
-    ctest --test-dir build-asan --output-on-failure -j"$JOBS" --timeout 1200
+    ctest --test-dir build-asan --output-on-failure -j"$JOBS" --timeout 1200 -LE acceptance
 fi
 echo "run-tests: all stages passed"

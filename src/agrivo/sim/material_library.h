@@ -255,6 +255,31 @@ MaterialPtr makeRelief(MaterialPtr base, const ReliefParams& params, std::uint64
 /// The relief of seed 001's uneven boxes (holes at random places in the box).
 ReliefParams unevenBoxRelief(const UnevenBoxParams& params, std::uint64_t seed);
 
+/// A calibration chessboard lying face up on the ground (agrivo::calib's board frame, see
+/// calib/board.h): `cols` x `rows` inner corners of pitch square_m, a white margin around the
+/// squares, over a background material. Point (i, j) of the board is at world
+/// origin + i s e_x + j s e_y with e_x = (cos yaw, sin yaw), e_y = (sin yaw, -cos yaw) (e_x
+/// turned clockwise seen from above: the board frame's z points down into the ground), at
+/// height thickness_m; the square diagonally outside point 0 is black.
+struct ChessboardParams {
+  int cols = 9;                  ///< inner corners along the board's x (-), >= 2
+  int rows = 6;                  ///< inner corners along the board's y (-), >= 2
+  double square_m = 0.05;        ///< square edge (m), > 0
+  double margin_m = 0.03;        ///< white margin around the squares (m), >= 0
+  double origin_x = 0.0;         ///< world x of inner corner 0 (m)
+  double origin_y = 0.0;         ///< world y of inner corner 0 (m)
+  double yaw = 0.0;              ///< direction of the board's x axis from world x (rad)
+  double thickness_m = 0.0;      ///< height of the board's printed face above the ground (m)
+  double black_albedo = 0.04;    ///< albedo of the black squares (-)
+  double white_albedo = 0.80;    ///< albedo of the white squares and the margin (-)
+};
+
+/// The chessboard over `background` (null: a uniform grey ground of albedo 0.3). Box-filtered:
+/// the texel square is taken aligned with the board's axes (exact for yaw a multiple of
+/// 90 deg, area-preserving otherwise), and the checker's coverage is integrated in closed form
+/// (the square wave's integral is a triangle wave). Throws InvalidArgument on bad parameters.
+MaterialPtr makeChessboard(const ChessboardParams& params, MaterialPtr background = nullptr);
+
 /// By name: "tape_floor", "concrete", "sand", "gravel", "soil", "sugar_beet",
 /// "sugar_beet_grass", "sugar_beet_weeds", "grass", "weeds", "lathe_dots" with default
 /// parameters; a suffix "_uneven" adds the uneven-box relief. Throws InvalidArgument for an

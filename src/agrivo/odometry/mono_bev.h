@@ -1,0 +1,63 @@
+#pragma once
+// Direct registration of a bird's-eye view of the ground in SE(2), for ground whose corners are
+// too weak to track (sand, smooth concrete). Internal helper of the mono ground odometer.
+//
+// A rectangle of the ground in the vehicle frame (x from the nearest visible ground forward,
+// y centred) is sampled on a grid of `resolution` metres through the flat-ground camera model
+// (precomputed pixel maps: one bilinear remap per frame) and high-pass filtered (minus a
+// box mean of highpass_m), which removes vignetting, exposure and soft shading. The current view is
+// aligned to the keyframe's by Gauss-Newton on the SE(2) pose T_kf_cur:
+//   r(g) = B_cur(T_kf_cur^-1 g) - B_kf(g)  for the keyframe grid points g,
+// with the current view's gradients, Huber weights (threshold 2 sigma of the residuals) and
+// T <- T exp(delta).
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "agrivo/camera/camera.h"
+#include "agrivo/core/image_view.h"
+#include "agrivo/geometry/se2.h"
+#include "agrivo/geometry/se3.h"
+
+namespace agrivo::mono {
+
+struct BevResult {
+  bool ok = false;
+  SE2d T_kf_cur;             ///< pose of the current vehicle in the keyframe's vehicle frame
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity() * 1e6;  ///< of T_kf_cur (x, y, theta)
+  double rms = 0.0;          ///< RMS grey residual of the inliers
+  double overlap = 0.0;      ///< fraction of the keyframe grid seen in the current view
+  double quality = 0.0;      ///< overlap x inlier fraction, in [0, 1]
+  int pixels_valid = 0;      ///< grid points seen in both views
+  int pixels_used = 0;       ///< ... with full weight (inliers)
+  std::string message;       ///< why not ok
+};
+
+class BevRegistration {
+ public:
+  /// Sets up the grid and the pixel maps for a camera (the image size of `cam`).
+  void configure(const Camera& cam, const SE3d& T_BS, double length_m, double width_m,
+                 double resolution_m, double max_range_m, double highpass_m);
+  bool configured() const { return rows_ > 0; }
+  /// Makes img the keyframe. False when the grid is not visible or the ground has no texture.
+  bool setKeyframe(const ImageViewU8& img);
+  /// Aligns img to the keyframe starting from T_init.
+  BevResult align(const ImageViewU8& img, const SE2d& T_init, int iterations);
+
+ private:
+  void warp(const ImageViewU8& img, cv::Mat* out) const;
+
+  int rows_ = 0, cols_ = 0;
+  double res_ = 0.01, x_max_ = 0.0, y_max_ = 0.0;
+  cv::Mat mapx_, mapy_;  ///< CV_32F image pixel of each grid point
+  cv::Mat valid_;        ///< CV_8U grid point visible
+  cv::Mat cur_, gr_, gc_;
+  std::vector<Eigen::Vector2d> kf_g_;  ///< ground points of the keyframe samples
+  std::vector<float> kf_v_;            ///< their high-passed values
+  double kf_sigma_ = 0.0;
+  int box_ = 15;  ///< high-pass box side (grid pixels, odd)
+};
+
+}  // namespace agrivo::mono

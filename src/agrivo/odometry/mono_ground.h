@@ -1,0 +1,217 @@
+#pragma once
+// The monocular ground-plane odometer of seed 000 (Younse & Burks, sections 3-4) and agrivo's
+// default that replaces what limits it.
+//
+// Both presets see the ground through the flat-ground camera model: a pixel is unprojected
+// with the camera's intrinsics and distortion and its ray intersected with the plane z_B = 0 of
+// the vehicle (body) frame, T_BS being the camera's pose in that frame (docs/conventions.md).
+//
+//   seed preset (MonoGroundMethod::kSeed): five Shi-Tomasi corners in a 151 x 31 px box at row
+//     380, column 320 (640 x 480; scaled for other sizes); each 7 x 7 patch of the previous image
+//     matched by windowed SSD over a 25 x 25 search box placed where its last motion predicts
+//     it (whole pixels); features whose ground distances to the others change by >= 0.25 cm in
+//     >= n/2 pairs are replaced, as are features whose search box leaves the image; the step is
+//     the two-feature candidate (rotation gamma, translation Tx, Ty of section 4.4) with the
+//     least summed squared ground error; W_T_V = W_T_V,old * 1_T_2.
+//   default preset (MonoGroundMethod::kKeyframe): up to ~100 Shi-Tomasi corners spread on a
+//     grid over the visible ground (within max_ground_range_m), detected on keyframes only;
+//     every frame each keyframe patch is tracked sub-pixel (inverse-compositional Lucas-Kanade
+//     with gain/bias compensation) through the local warp that the predicted motion gives
+//     (constant velocity from the time stamps, so dropped frames are bridged); a RANSAC with
+//     the minimal two-point SE(2) model on the ground, then a robust Gauss-Newton fit of the
+//     SE(2) step and the camera's roll/pitch vibration to the pixel measurements (points above
+//     the ground, moving shadows and mismatches do not follow the plane's motion and are
+//     rejected); the keyframe is kept while enough of it is tracked, which stops
+//     frame-to-frame drift; black, saturated or textureless frames and fits with too few
+//     inliers are reported as lost and tracking restarts on a new keyframe with the pose kept.
+//
+// Steps are T_prev_curr in the previous vehicle frame (x forward, y left, theta CCW).
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+
+#include "agrivo/camera/camera.h"
+#include "agrivo/core/image_view.h"
+#include "agrivo/core/time.h"
+#include "agrivo/geometry/se2.h"
+#include "agrivo/geometry/se3.h"
+#include "agrivo/odometry/odometry_types.h"
+
+namespace agrivo {
+
+/// Which algorithm the odometer runs.
+enum class MonoGroundMethod {
+  kSeed,      ///< seed 000 as published (frame-to-frame SSD, five features, pair candidates)
+  kKeyframe,  ///< agrivo's default: keyframe sub-pixel KLT + RANSAC + robust planar fit
+};
+
+/// "seed" / "keyframe".
+std::string toString(MonoGroundMethod method);
+
+/// Every parameter of the mono ground odometer. Pixel sizes and positions that are given for a
+/// 640 x 480 image ("_ref" in their documentation) are scaled with the image size.
+struct MonoGroundOptions {
+  /// The algorithm (default kKeyframe; seedPreset(): kSeed).
+  MonoGroundMethod method = MonoGroundMethod::kKeyframe;
+
+  // ---- seed method (section 4 of seed 000) ----
+  /// Width of the initial KLT search box (px, 640 x 480 reference). Default 151.
+  int seed_box_width_px = 151;
+  /// Height of the search box (px, reference). Default 31.
+  int seed_box_height_px = 31;
+  /// Row of the search box centre (px, reference). Default 380.
+  double seed_box_row_px = 380.0;
+  /// Column of the search box centre (px, reference). Default 320.
+  double seed_box_col_px = 320.0;
+  /// Number of features tracked (the strongest corners). Default 5.
+  int seed_features = 5;
+  /// Side of the square feature patch (px, odd). Default 7.
+  int seed_patch_px = 7;
+  /// Side of the square SSD search box (px, odd). Default 25.
+  int seed_search_px = 25;
+  /// A change of a feature-pair ground distance at least this large is significant (m).
+  /// Default 0.0025 (0.25 cm).
+  double seed_distance_change_m = 0.0025;
+  /// SSD window W(i, j): 0 = uniform (all ones); > 0 = Gaussian with this sigma (px). The paper
+  /// does not give W; default 0 (uniform).
+  double seed_window_sigma_px = 0.0;
+  /// Minimum Shi-Tomasi response of a corner relative to the strongest in the box (-).
+  /// Default 0.01 (OpenCV goodFeaturesToTrack's usual quality level).
+  double seed_corner_quality = 0.01;
+  /// Minimum distance between seed features (px). Default 7 (one patch).
+  double seed_min_distance_px = 7.0;
+
+  // ---- keyframe method: features ----
+  /// Grid of cells spreading the features over the usable ground: columns x rows. One corner
+  /// (the strongest) per cell. Defaults 12 x 8.
+  int grid_cols = 12;
+  int grid_rows = 8;  ///< see grid_cols
+  /// Only ground within this horizontal distance from the body origin is used (m): far ground
+  /// is seen at grazing angles (poor resolution, and a point above the ground, e.g. a bench top,
+  /// maps far away). Default 2.5.
+  double max_ground_range_m = 2.5;
+  /// Margin kept from the image border (px, reference). Default 8.
+  int border_px = 8;
+  /// Minimum Shi-Tomasi response (smaller eigenvalue of the 5 x 5 structure tensor of Sobel
+  /// gradients, OpenCV cornerMinEigenVal(block 5, Sobel 3) x 255^2) for a corner to be used;
+  /// sensor noise alone gives about 2, tape marks and gravel hundreds. Default 20.
+  double min_corner_response = 20.0;
+  /// Side of the tracked patch (px, odd). Default 11.
+  int patch_px = 11;
+  /// Gauss-Newton iterations of the patch tracker at most. Default 12.
+  int klt_iterations = 12;
+  /// The patch tracker stops when its update is below this (px). Default 0.01.
+  double klt_epsilon_px = 0.01;
+  /// A tracked patch whose RMS grey difference (after gain/bias) exceeds this is rejected
+  /// (grey levels). Default 18.
+  double klt_max_residual = 18.0;
+
+  // ---- keyframe method: fit ----
+  /// RANSAC hypotheses (two-point SE(2) on the ground). Default 64.
+  int ransac_iterations = 64;
+  /// RANSAC inlier threshold on the ground, in pixels of the image (the ground error is
+  /// converted with each point's ground resolution) (px). Default 2.0.
+  double ransac_threshold_px = 2.0;
+  /// Inlier threshold of the final robust fit (px). Default 1.0.
+  double inlier_threshold_px = 1.0;
+  /// Gauss-Newton iterations of the final fit. Default 6.
+  int fit_iterations = 6;
+  /// Also estimate the camera's roll and pitch relative to the ground each frame (vibration).
+  /// Default true.
+  bool estimate_attitude = true;
+  /// Prior standard deviation of roll/pitch about the mounting (rad), which keeps the
+  /// attitude bounded. Default 0.035 (2 deg).
+  double attitude_prior_rad = 0.035;
+  /// Fewer inliers than this: the frame is lost. Default 12.
+  int min_inliers = 12;
+
+  // ---- keyframe method: bird's-eye registration of texture-poor ground ----
+  /// Register the ground region directly where a keyframe has too few corners. Default true.
+  bool bev_enabled = true;
+  /// ... fewer corners than this (cells of the grid with a corner). Default 30.
+  int bev_below_features = 30;
+  /// Bird's-eye patch: length along x (m), from the nearest visible ground (at most to
+  /// max_ground_range_m). Default 1.2.
+  double bev_length_m = 1.2;
+  /// ... width across (m), centred on the body x axis. Default 0.8.
+  double bev_width_m = 0.8;
+  /// ... ground size of one bird's-eye pixel (m). Default 0.008.
+  double bev_resolution_m = 0.008;
+  /// High-pass filter of the bird's-eye view: minus its box mean over this size (m); removes
+  /// vignetting, exposure and soft shading. Default 0.12.
+  double bev_highpass_m = 0.12;
+  /// Gauss-Newton iterations of the SE(2) registration at most. Default 10.
+  int bev_iterations = 10;
+  /// A new bird's-eye keyframe after this distance (m) ... Default 0.15.
+  double bev_keyframe_distance_m = 0.15;
+  /// ... or this turn (rad). Default 0.17 (10 deg).
+  double bev_keyframe_angle_rad = 0.17;
+
+  // ---- keyframe method: keyframes and prediction ----
+  /// A new keyframe is taken when fewer than this fraction of its features are still inliers
+  /// (-). Default 0.6.
+  double keyframe_min_fraction = 0.6;
+  /// ... or fewer inliers than this. Default 30.
+  int keyframe_min_inliers = 30;
+  /// Predict the motion at constant velocity from the time stamps. Default true.
+  bool predict_motion = true;
+  /// Fastest plausible speed (m/s); a step implying more is a tracking loss. Default 2.0.
+  double max_speed_mps = 2.0;
+  /// Fastest plausible turn rate (rad/s). Default 1.5.
+  double max_turn_rate_rps = 1.5;
+
+  // ---- image checks (both methods) ----
+  /// Mean grey level below which a frame is black (lost). Default 8.
+  double min_mean_grey = 8.0;
+  /// Mean grey level above which a frame is saturated (lost). Default 247.
+  double max_mean_grey = 247.0;
+  /// Standard deviation of the grey levels below which the ground has no texture (lost).
+  /// Default 2.
+  double min_grey_std = 2.0;
+
+  /// The paper's method and parameters.
+  static MonoGroundOptions seedPreset();
+  /// agrivo's default (= MonoGroundOptions{}).
+  static MonoGroundOptions defaultPreset();
+  /// True when every value is in range; otherwise *why names the field.
+  bool isValid(std::string* why = nullptr) const;
+};
+
+/// Per-frame result of the mono ground odometer.
+struct MonoGroundResult : OdometryResult {
+  /// Camera roll and pitch estimated relative to the mounting (rad; 0 when not estimated).
+  double roll = 0.0;
+  double pitch = 0.0;
+  /// RMS pixel residual of the inliers of the final fit (px; 0 when not measured).
+  double rms_px = 0.0;
+  /// Features tracked this frame (before the fit).
+  int features_tracked = 0;
+};
+
+class MonoGroundOdometer {
+ public:
+  /// Throws InvalidArgument for an invalid camera / options, or a T_BS that does not see the
+  /// ground.
+  MonoGroundOdometer(const Camera& camera, const SE3d& T_BS,
+                     const MonoGroundOptions& options = MonoGroundOptions::defaultPreset());
+  ~MonoGroundOdometer();
+  MonoGroundOdometer(MonoGroundOdometer&&) noexcept;
+  MonoGroundOdometer& operator=(MonoGroundOdometer&&) noexcept;
+
+  /// One grey image (any size matching the camera's aspect; the camera is scaled to it;
+  /// throws InvalidArgument otherwise) and its stamp (ns, increasing).
+  MonoGroundResult process(const ImageViewU8& image, TimeNs t_ns);
+  /// The next frame re-initialises the world frame.
+  void reset();
+  /// Starts counting distance and angle from now.
+  void mark();
+  const MotionSinceMark& sinceMark() const;
+  const MonoGroundOptions& options() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace agrivo

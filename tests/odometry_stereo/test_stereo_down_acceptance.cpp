@@ -1,0 +1,54 @@
+// Acceptance on seed 001's simulated sequences (LABELS acceptance; the full eight-track table
+// is bench/eval_stereo_down): one flat and one uneven lathe track, the dynamic 5 Hz test and the
+// first 1.5 m of the field drive, default preset against the limits, seed preset
+// reported beside it.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "stereo_sim_run.h"
+
+namespace agrivo {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+std::vector<test::StereoRun> runBoth(sim::Scenario sc, int max_frames = 0) {
+  if (max_frames > 0) sc.max_frames = max_frames;
+  const sim::SequenceSimulator simulator(sc);
+  const StereoRig rig = test::rigOf(simulator);
+  StereoDownOdometer def(rig), seed(rig, StereoDownOptions::seedPreset());
+  test::MultiRunner r;
+  r.odometers = {&def, &seed};
+  simulator.run(r, 2);
+  for (std::size_t k = 0; k < 2; ++k)
+    std::printf("%-28s %-7s distance error %+.4f %%, end point %.4f %%, heading %+.3f deg, lost %d\n",
+                sc.name.c_str(), k == 0 ? "default" : "seed", 100 * r.runs[k].distanceError(),
+                100 * r.runs[k].endPointError(), r.runs[k].headingError() / kDeg, r.runs[k].lost());
+  return r.runs;
+}
+
+TEST(StereoDownAcceptance, LatheFlatAndUneven) {
+  for (const char* name : {"lathe-sugar-beet-flat", "lathe-sugar-beet-weeds-uneven"}) {
+    const auto runs = runBoth(sim::namedScenario(name));
+    EXPECT_LT(std::abs(runs[0].distanceError()), 0.001) << name;  // none above 0.1 %
+    EXPECT_EQ(runs[0].lost(), 0) << name;
+  }
+}
+
+TEST(StereoDownAcceptance, Dynamic5HzWithBlurAndMissingFrames) {
+  const auto runs = runBoth(sim::namedScenario("stereo-dynamic-5hz"));
+  EXPECT_LT(std::abs(runs[0].distanceError()), 0.0005);
+  int skipped = 0;
+  for (const auto& r : runs[0].results) skipped += r.frames_skipped;
+  EXPECT_EQ(skipped, 3);
+}
+
+TEST(StereoDownAcceptance, FieldDriveFirstMetreAndAHalf) {
+  const auto runs = runBoth(sim::namedScenario("stereo-field-5m"), 91);
+  EXPECT_LT(runs[0].endPointError(), 0.005);
+  EXPECT_LT(std::abs(runs[0].headingError()), 0.5 * kDeg);
+}
+
+}  // namespace
+}  // namespace agrivo

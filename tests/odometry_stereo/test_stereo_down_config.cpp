@@ -1,0 +1,82 @@
+// StereoDownOptions: presets, validation, YAML reading (errors name file and key) and the
+// round trip.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "agrivo/core/error.h"
+#include "agrivo/io/stereo_down_config.h"
+#include "test_paths.h"
+
+namespace agrivo {
+namespace {
+
+TEST(StereoDownOptions, PresetsAreValidAndDiffer) {
+  std::string why;
+  EXPECT_TRUE(StereoDownOptions::seedPreset().isValid(&why)) << why;
+  EXPECT_TRUE(StereoDownOptions::defaultPreset().isValid(&why)) << why;
+  const StereoDownOptions s = StereoDownOptions::seedPreset();
+  EXPECT_EQ(s.window_size, 51);
+  EXPECT_EQ(s.windows_x * s.windows_y, 1);
+  EXPECT_FALSE(s.estimate_heading);
+  EXPECT_FALSE(s.keyframes);
+  EXPECT_EQ(stereoDownOptionsToYaml(StereoDownOptions::defaultPreset()),
+            stereoDownOptionsToYaml(StereoDownOptions{}));
+}
+
+TEST(StereoDownOptions, InvalidValuesAreNamed) {
+  std::string why;
+  StereoDownOptions o;
+  o.window_size = 30;
+  EXPECT_FALSE(o.isValid(&why));
+  EXPECT_NE(why.find("window_size"), std::string::npos);
+  o = {};
+  o.max_height_m = o.min_height_m;
+  EXPECT_FALSE(o.isValid(&why));
+  EXPECT_NE(why.find("max_height_m"), std::string::npos);
+  o = {};
+  o.min_windows = 1;  // heading estimated: needs two
+  EXPECT_FALSE(o.isValid(&why));
+}
+
+TEST(StereoDownConfig, YamlRoundTripAndOverrides) {
+  StereoDownOptions o = StereoDownOptions::seedPreset();
+  o.gate_range = 0.123456789;
+  o.window_size = 45;
+  const StereoDownOptions back = parseStereoDownOptions(stereoDownOptionsToYaml(o), StereoDownOptions{});
+  EXPECT_EQ(stereoDownOptionsToYaml(back), stereoDownOptionsToYaml(o));
+  EXPECT_DOUBLE_EQ(back.gate_range, 0.123456789);
+
+  const auto dir = test::scratchDir("stereo_down_config");
+  const auto file = dir / "opts.yaml";
+  std::ofstream(file) << "preset: seed\nwindow_size: 41\nkeyframes: true\n";
+  const StereoDownOptions r = readStereoDownOptions(file, StereoDownOptions{});
+  EXPECT_EQ(r.window_size, 41);
+  EXPECT_TRUE(r.keyframes);
+  EXPECT_FALSE(r.estimate_heading);  // from the seed preset
+}
+
+TEST(StereoDownConfig, ErrorsNameFileAndKey) {
+  const auto dir = test::scratchDir("stereo_down_config");
+  auto expectError = [&](const std::string& text, const std::string& needle) {
+    const auto file = dir / "bad.yaml";
+    std::ofstream(file) << text;
+    try {
+      readStereoDownOptions(file, StereoDownOptions{});
+      ADD_FAILURE() << "no error for: " << text;
+    } catch (const IoError& e) {
+      EXPECT_NE(std::string(e.what()).find("bad.yaml"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  expectError("window_sise: 31\n", "window_sise");
+  expectError("window_size: many\n", "window_size");
+  expectError("window_size: 32\n", "window_size");
+  expectError("keyframes: [1, 2]\n", "keyframes");
+  expectError("preset: best\n", "preset");
+  expectError("window_size: [\n", "malformed");
+  EXPECT_THROW(readStereoDownOptions(dir / "missing.yaml", StereoDownOptions{}), IoError);
+}
+
+}  // namespace
+}  // namespace agrivo
