@@ -10,11 +10,11 @@ const std::string kExample = (sourceDir() / "examples" / "data").string();
 TEST(Cli, TopLevelHelpListsCommands) {
   const CliResult r = runCli("--help");
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  for (const char* cmd : {"eval", "info", "simulate"}) EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd;
+  for (const char* cmd : {"eval", "info", "simulate", "odometry", "calibrate"}) EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd;
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* cmd : {"eval", "info", "simulate"}) {
+  for (const char* cmd : {"eval", "info", "simulate", "odometry", "calibrate"}) {
     const CliResult r = runCli(std::string(cmd) + " --help");
     EXPECT_EQ(r.exit_code, 0) << cmd << ": " << r.err;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << cmd << ": " << r.out;
