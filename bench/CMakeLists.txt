@@ -11,7 +11,7 @@ agrivo_add_bench(bench_geometry SOURCES bench_geometry.cpp DEPS agrivo::geometry
 agrivo_add_bench(bench_material SOURCES bench_material.cpp DEPS agrivo::sim)
 agrivo_add_bench(bench_render SOURCES bench_render.cpp DEPS agrivo::sim)
 if(TARGET agrivo::odometry)
-  agrivo_add_bench(bench_mono_ground SOURCES bench_mono_ground.cpp DEPS agrivo::odometry agrivo::sim)
+  agrivo_add_bench(bench_mono_ground SOURCES bench_mono_ground.cpp DEPS agrivo::io agrivo::odometry agrivo::sim)
   add_executable(eval_mono_ground eval_mono_ground.cpp)
   target_link_libraries(eval_mono_ground PRIVATE agrivo::io agrivo::odometry agrivo::sim)
   agrivo_set_warnings(eval_mono_ground)

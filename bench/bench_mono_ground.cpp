@@ -3,13 +3,16 @@
 // mono-straight-<surface>-1.52m drives (10 Hz, 0.11 m/s), rendered once before timing; each
 // iteration processes the next frame in order, and at the end of the frames the odometer is
 // reset and starts again (the re-initialisation is part of the timing). Keyframe detection is
-// included as it happens in a real drive.
+// included as it happens in a real drive. AGRIVO_MONO_OPTIONS=file.yaml overrides the default
+// preset's options.
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "agrivo/io/mono_ground_config.h"
 #include "agrivo/odometry/mono_ground.h"
 #include "agrivo/sim/scenario.h"
 #include "agrivo/sim/sequence_sim.h"
@@ -45,21 +48,26 @@ const Frames& frames(const std::string& scenario) {
 
 void runOdometer(benchmark::State& state, const std::string& scenario, bool seed) {
   const Frames& f = frames(scenario);
-  MonoGroundOdometer odo(f.camera, f.T_BS,
-                         seed ? MonoGroundOptions::seedPreset() : MonoGroundOptions::defaultPreset());
+  MonoGroundOptions opt = seed ? MonoGroundOptions::seedPreset() : MonoGroundOptions::defaultPreset();
+  // AGRIVO_MONO_OPTIONS=file.yaml overrides the default preset's options (sweeps).
+  if (const char* file = std::getenv("AGRIVO_MONO_OPTIONS"); file && !seed)
+    opt = readMonoGroundOptions(file, opt);
+  MonoGroundOdometer odo(f.camera, f.T_BS, opt);
   std::size_t k = 0;
   std::int64_t lost = 0;
   std::string first_lost;
+  int passes = 0;
   for (auto _ : state) {
     if (k == f.images.size()) {
       odo.reset();
       k = 0;
+      ++passes;
     }
     const cv::Mat& img = f.images[k];
     const ImageViewU8 view(img.data, img.cols, img.rows, static_cast<std::ptrdiff_t>(img.step));
     const MonoGroundResult r = odo.process(view, f.stamps[k]);
     lost += r.status == TrackingStatus::kLost ? 1 : 0;
-    if (r.status == TrackingStatus::kLost && first_lost.empty()) first_lost = std::to_string(k) + ": " + r.message;
+    if (r.status == TrackingStatus::kLost && first_lost.empty()) first_lost = "first loss: pass " + std::to_string(passes) + " frame " + std::to_string(k) + ": " + r.message;
     benchmark::DoNotOptimize(r.pose_W_V);
     ++k;
   }

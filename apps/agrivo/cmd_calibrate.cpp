@@ -207,7 +207,10 @@ void printIntrinsics(const std::string& title, const DetectedSet& set, const Int
   fmt::print("  model {}  fx {:.4f}  fy {:.4f}  cx {:.4f}  cy {:.4f}  ({}x{})\n", toString(c.model), c.fx, c.fy, c.cx,
              c.cy, c.width, c.height);
   fmt::print("  distortion [{}]\n", joinNumbers(c.distortion));
-  if (r.intrinsics_std.size() >= 4)
+  if (r.intrinsics_std.size() >= 4 && r.intrinsics_std[0] == 0.0 && c.fx == c.fy)
+    fmt::print("  std dev    fx = fy {:.3f}  cx {:.3f}  cy {:.3f} px\n", r.intrinsics_std[1], r.intrinsics_std[2],
+               r.intrinsics_std[3]);
+  else if (r.intrinsics_std.size() >= 4)
     fmt::print("  std dev    fx {:.3f}  fy {:.3f}  cx {:.3f}  cy {:.3f} px\n", r.intrinsics_std[0], r.intrinsics_std[1],
                r.intrinsics_std[2], r.intrinsics_std[3]);
   fmt::print("  reprojection RMS {:.4f} px over {} view(s)\n", r.rms_px, r.views_used);
@@ -705,9 +708,10 @@ void addCalibrateCommand(CLI::App& app, Context& ctx) {
   gr->add_option("--images", ga->images, "board method: images of the board on the ground (folder or pattern)");
   addBoardOptions(gr, ga->board, true);
   gr->add_option("--board-pose", ga->board_poses,
-                 "board method: X,Y,YAW_DEG[,Z]: inner corner 0 of the board at (X, Y) m in the vehicle frame "
-                 "(x forward, y left), its row of corners at YAW_DEG from x, its face Z m above the ground; once "
-                 "for all images or once per image (name order)")
+                 "board method: X,Y,YAW_DEG[,Z]: inner corner 0 of the board (the end corner whose outer diagonal "
+                 "square is black; use a board with an odd and an even corner count, e.g. 9x6) at (X, Y) m in the "
+                 "vehicle frame (x forward, y left), its row of COLS corners at YAW_DEG from x (towards y), its "
+                 "face Z m above the ground; once for all images or once per image (name order)")
       ->take_all();
   gr->add_option("--camera1", ga->camera1, "stereo method: cam1's calibration with T_BS");
   gr->add_option("--left", ga->left, "stereo method: left image of flat ground");

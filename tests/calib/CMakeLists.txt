@@ -6,6 +6,10 @@ endif()
 agrivo_add_test(test_calib_board SOURCES test_board.cpp test_intrinsics.cpp test_stereo.cpp
   DEPS agrivo::calib agrivo::camera opencv_imgcodecs opencv_imgproc opencv_calib3d
   LABELS calib)
+if(TARGET opencv_aruco)
+  target_link_libraries(test_calib_board PRIVATE opencv_aruco)
+  target_compile_definitions(test_calib_board PRIVATE AGRIVO_TEST_HAVE_ARUCO=1)
+endif()
 agrivo_add_test(test_calib_ground SOURCES test_ground.cpp
   DEPS agrivo::calib agrivo::sim opencv_imgproc
   LABELS calib)
@@ -13,11 +17,15 @@ agrivo_add_test(test_calib_ground SOURCES test_ground.cpp
 if(TARGET agrivo)
   agrivo_add_test(test_calib_cli SOURCES test_cli_calibrate.cpp
     DEPS agrivo::calib agrivo::io agrivo::sim opencv_imgcodecs opencv_imgproc
-    LABELS calib cli)
+    LABELS calib)
   target_compile_definitions(test_calib_cli PRIVATE AGRIVO_CLI_PATH="$<TARGET_FILE:agrivo>")
   add_dependencies(test_calib_cli agrivo)
 endif()
 # Whole simulated drives with the mono odometer (Release only: label acceptance).
-agrivo_add_test(test_calib_drive SOURCES test_drive.cpp
-  DEPS agrivo::calib agrivo::sim opencv_imgproc
-  LABELS calib acceptance)
+if(TARGET agrivo)
+  agrivo_add_test(test_calib_drive SOURCES test_drive.cpp
+    DEPS agrivo::calib agrivo::sim agrivo::io opencv_imgproc
+    LABELS acceptance)
+  target_compile_definitions(test_calib_drive PRIVATE AGRIVO_CLI_PATH="$<TARGET_FILE:agrivo>")
+  add_dependencies(test_calib_drive agrivo)
+endif()

@@ -30,7 +30,7 @@ inline cv::Mat renderBoard(const Camera& cam, const SE3d& T_BS, const sim::Chess
   auto scene = std::make_shared<sim::Scene>();
   scene->ground = std::make_shared<sim::Terrain>(sim::makeChessboard(board, sim::makeMaterial(floor, seed)));
   sim::RenderOptions ro;
-  ro.supersampling = 3;
+  ro.supersampling = 2;
   sim::Renderer renderer(scene, cam, T_BS, ro);
   const cv::Mat radiance = renderer.renderRadiance(SE3d(), 0);
   sim::SensorOptions so;

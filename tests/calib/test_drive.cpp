@@ -10,6 +10,8 @@
 #include "agrivo/geometry/angles.h"
 #include "agrivo/sim/scenario.h"
 #include "agrivo/sim/sequence_sim.h"
+#include "agrivo/io/calibration_io.h"
+#include "cli/cli_runner.h"
 #include "sim_board.h"
 
 namespace agrivo::calib {
@@ -110,6 +112,32 @@ TEST(DriveAcceptance, StraightDriveRefinesAWrongHeightAndPitch) {
   EXPECT_TRUE(r.pitch_observed);
   EXPECT_NEAR(r.height_m, t.height_m, 0.004);
   EXPECT_NEAR(rad2deg(r.pitch_down_rad), rad2deg(t.pitch_down_rad), 0.15);
+}
+
+TEST(DriveAcceptance, CliRefinesASensorYamlFromARecordedDrive) {
+  // The user's path: a recorded ASL drive and a sensor.yaml whose height is 20 mm off.
+  namespace fs = std::filesystem;
+  const fs::path dir = test::scratchDir("calib_drive_cli");
+  const auto sim = test::runCli("simulate mono-straight-tape-1.52m --threads 2 -o '" + (dir / "drive").string() + "'");
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  CameraCalibration c = readCameraCalibration(dir / "drive" / "cam0" / "sensor.yaml");
+  const double true_height = c.T_BS.translation().z();
+  c.T_BS.translation().z() += 0.02;
+  writeSensorYaml(dir / "nominal.yaml", c);
+  // The known distance: the simulator's ground truth (no rendering needed for it).
+  const sim::SequenceSimulator simulator(sim::namedScenario("mono-straight-tape-1.52m"));
+  const double distance = simulator.groundTruth().poses.back().T_w_b.translation().head<2>().norm();
+  const auto r = test::runCli("calibrate ground --camera '" + (dir / "nominal.yaml").string() + "' --drive '" +
+                              (dir / "drive").string() + "' --distance " + std::to_string(distance) +
+                              " --distance-std 0.002 -o '" + (dir / "refined.yaml").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("refined: height"), std::string::npos) << r.out;
+  const CameraCalibration out = readCameraCalibration(dir / "refined.yaml");
+  EXPECT_NEAR(out.T_BS.translation().z(), true_height, 0.004);
+  // Without the known distance the command says what is missing (usage error).
+  const auto bad = test::runCli("calibrate ground --camera '" + (dir / "nominal.yaml").string() + "' --drive '" +
+                                (dir / "drive").string() + "' -o '" + (dir / "x.yaml").string() + "'");
+  EXPECT_EQ(bad.exit_code, 2);
 }
 
 }  // namespace

@@ -62,6 +62,17 @@ TEST(Stereo, RealPairsGiveAConsistentBaselineAndRowAlignedRectification) {
               r.rms_px, r.epipolar_rms_px, r.epipolar_max_px, r.row_error_rms_px, r.row_error_max_px);
 }
 
+TEST(Stereo, FisheyeModelGivesTheSameBaseline) {
+  StereoOptions o;
+  o.intrinsics.model = DistortionModel::kEquidistant;
+  o.subset_spread = false;
+  const StereoResult r = calibrateStereo(realPairs(), 640, 480, o);
+  ASSERT_TRUE(r.ok) << (r.problems.empty() ? "" : r.problems[0]);
+  EXPECT_EQ(r.cam0.model, DistortionModel::kEquidistant);
+  EXPECT_NEAR(r.baseline_m, 0.0836, 0.002);
+  EXPECT_LT(r.row_error_rms_px, 0.5);
+}
+
 TEST(Stereo, TooFewPairsIsReported) {
   auto pairs = realPairs();
   pairs.resize(3);

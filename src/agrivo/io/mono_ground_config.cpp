@@ -39,6 +39,8 @@ const std::vector<Field>& fields() {
       {"seed_min_distance_px", &O::seed_min_distance_px, "seed: minimum distance between features (px)"},
       {"grid_cols", &O::grid_cols, "feature grid columns"},
       {"grid_rows", &O::grid_rows, "feature grid rows"},
+      {"dense_grid_factor", &O::dense_grid_factor, "finer grid factor where much of the view is off-ground"},
+      {"dense_below_inlier_fraction", &O::dense_below_inlier_fraction, "... when the inlier fraction falls below this"},
       {"max_ground_range_m", &O::max_ground_range_m, "ground used within this distance (m)"},
       {"border_px", &O::border_px, "image border kept free (px at 640x480)"},
       {"min_corner_response", &O::min_corner_response, "minimum Shi-Tomasi response"},

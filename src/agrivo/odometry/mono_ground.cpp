@@ -65,6 +65,9 @@ bool MonoGroundOptions::isValid(std::string* why) const {
     return bad("seed_min_distance_px must be >= 1");
   if (grid_cols < 1 || grid_rows < 1 || grid_cols * grid_rows > 4096)
     return bad("grid_cols x grid_rows must be in [1, 4096]");
+  if (dense_grid_factor < 1 || dense_grid_factor > 8) return bad("dense_grid_factor must be in [1, 8]");
+  if (!(dense_below_inlier_fraction >= 0.0 && dense_below_inlier_fraction <= 1.0))
+    return bad("dense_below_inlier_fraction must be in [0, 1]");
   if (!(max_ground_range_m > 0.0) || !finite(max_ground_range_m))
     return bad("max_ground_range_m must be positive");
   if (border_px < 0 || border_px > 100) return bad("border_px must be in [0, 100]");
@@ -236,6 +239,7 @@ struct MonoGroundOdometer::Impl {
   std::size_t kf_initial = 0;    ///< features detected on the keyframe
   std::size_t kf_reference = 0;  ///< inliers on the first frame tracked against it
   bool bev_mode = false;         ///< this keyframe is tracked by bird's-eye registration
+  bool dense_grid = false;       ///< keyframes use the dense grid (much of the view off-ground)
   mono::BevRegistration bev;     ///< bird's-eye view of the ground (texture-poor ground)
   cv::Mat eig;  ///< scratch for corner responses
 
@@ -289,6 +293,12 @@ struct MonoGroundOdometer::Impl {
     kf.clear();
     velocity_step = SE2d();
     last_step_dt_s = 0.0;
+    roll = pitch = 0.0;
+    T_kf_last = SE2d();
+    kf_reference = 0;
+    bev_mode = false;
+    dense_grid = false;
+    pose_W_V_pending_kf_ = false;
   }
 
   MonoGroundResult process(const ImageViewU8& img, TimeNs t_ns) {
@@ -627,7 +637,8 @@ struct MonoGroundOdometer::Impl {
     // OpenCV scales the tensor by 1 / (4 * 5 * 255)^2 ... bring it back to grey levels^2 per
     // pixel of Sobel gradient: multiply by (255 * 4)^2 ... see docs; we use grey levels.
     const double to_grey = 255.0 * 255.0;
-    const int gc = opt.grid_cols, gr = opt.grid_rows;
+    const int dense = dense_grid ? opt.dense_grid_factor : 1;
+    const int gc = opt.grid_cols * dense, gr = opt.grid_rows * dense;
     for (int cy = 0; cy < gr; ++cy) {
       for (int cx = 0; cx < gc; ++cx) {
         const int u0 = roi.width * cx / gc, u1 = roi.width * (cx + 1) / gc;
@@ -888,7 +899,18 @@ struct MonoGroundOdometer::Impl {
     const double sigma2 = std::max(rms * rms, 0.01);  // at least (0.1 px)^2
     const Eigen::Matrix<double, 5, 5> C = H_last.inverse() * sigma2;
     r.step_covariance = C.topLeftCorner<3, 3>();
-    if (kf_reference == 0) kf_reference = static_cast<std::size_t>(n_in);
+    bool redetect = false;
+    if (kf_reference == 0) {
+      kf_reference = static_cast<std::size_t>(n_in);
+      // Hysteresis: dense below the fraction, back to the coarse grid only well above it.
+      const double fraction = static_cast<double>(n_in) / static_cast<double>(n);
+      if (!dense_grid && opt.dense_grid_factor > 1 && fraction < opt.dense_below_inlier_fraction) {
+        dense_grid = true;
+        redetect = true;  // take a dense keyframe now
+      } else if (dense_grid && fraction > 0.5 * (1.0 + opt.dense_below_inlier_fraction)) {
+        dense_grid = false;
+      }
+    }
     const double ratio = static_cast<double>(n_in) / static_cast<double>(std::max<std::size_t>(1, kf_reference));
     r.quality = std::clamp(ratio, 0.0, 1.0) / (1.0 + (rms / 0.3) * (rms / 0.3));
 
@@ -897,7 +919,7 @@ struct MonoGroundOdometer::Impl {
       KfFeature& f = kf[static_cast<std::size_t>(idx[static_cast<std::size_t>(ok[static_cast<std::size_t>(k)])])];
       f.uv_last = zm[static_cast<std::size_t>(k)];
     }
-    if (n_in < opt.keyframe_min_inliers ||
+    if (redetect || n_in < opt.keyframe_min_inliers ||
         static_cast<double>(n_in) < opt.keyframe_min_fraction * static_cast<double>(kf_reference)) {
       pose_W_V_pending_kf_ = true;
     }

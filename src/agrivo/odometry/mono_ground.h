@@ -13,17 +13,20 @@
 //     >= n/2 pairs are replaced, as are features whose search box leaves the image; the step is
 //     the two-feature candidate (rotation gamma, translation Tx, Ty of section 4.4) with the
 //     least summed squared ground error; W_T_V = W_T_V,old * 1_T_2.
-//   default preset (MonoGroundMethod::kKeyframe): up to ~100 Shi-Tomasi corners spread on a
-//     grid over the visible ground (within max_ground_range_m), detected on keyframes only;
-//     every frame each keyframe patch is tracked sub-pixel (inverse-compositional Lucas-Kanade
-//     with gain/bias compensation) through the local warp that the predicted motion gives
-//     (constant velocity from the time stamps, so dropped frames are bridged); a RANSAC with
-//     the minimal two-point SE(2) model on the ground, then a robust Gauss-Newton fit of the
-//     SE(2) step and the camera's roll/pitch vibration to the pixel measurements (points above
-//     the ground, moving shadows and mismatches do not follow the plane's motion and are
-//     rejected); the keyframe is kept while enough of it is tracked, which stops
-//     frame-to-frame drift; black, saturated or textureless frames and fits with too few
-//     inliers are reported as lost and tracking restarts on a new keyframe with the pose kept.
+//   default preset (MonoGroundMethod::kKeyframe): on keyframes only, the strongest
+//     Shi-Tomasi corner of each cell of a 12 x 8 grid (24 x 16 where much of the view is
+//     not ground) over the visible ground (within max_ground_range_m); every frame each keyframe patch is tracked sub-pixel
+//     (inverse-compositional Lucas-Kanade with gain/bias compensation) through the local warp
+//     that the predicted motion gives (constant velocity from the time stamps, so dropped
+//     frames are bridged); a RANSAC with the minimal two-point SE(2) model on the ground, then
+//     a robust Gauss-Newton fit of the SE(2) pose relative to the keyframe and the camera's
+//     roll/pitch (vibration) to the pixel measurements: points above the ground, moving
+//     shadows and mismatches do not follow the plane's motion and are rejected. The keyframe
+//     is kept while enough of it is tracked, which stops frame-to-frame drift. Where a keyframe
+//     has too few corners (sand, smooth concrete) the ground region is registered directly
+//     instead: a bird's-eye view through the flat-ground model, aligned in SE(2)
+//     (mono_bev.h). Black, saturated or textureless frames and fits with too few inliers are
+//     reported as lost; tracking restarts on a new keyframe with the pose kept.
 //
 // Steps are T_prev_curr in the previous vehicle frame (x forward, y left, theta CCW).
 
@@ -87,6 +90,13 @@ struct MonoGroundOptions {
   /// (the strongest) per cell. Defaults 12 x 8.
   int grid_cols = 12;
   int grid_rows = 8;  ///< see grid_cols
+  /// Where much of the view is not ground (benches, plants), few cells hold ground corners: when
+  /// the inlier fraction of the first frame tracked on a keyframe falls below
+  /// dense_below_inlier_fraction, the following keyframes use a grid dense_grid_factor times
+  /// finer in each direction (a new keyframe is taken at once), until the fraction on a dense
+  /// keyframe exceeds (1 + dense_below_inlier_fraction) / 2. Defaults 2 and 0.6.
+  int dense_grid_factor = 2;
+  double dense_below_inlier_fraction = 0.6;  ///< see dense_grid_factor
   /// Only ground within this horizontal distance from the body origin is used (m): far ground
   /// is seen at grazing angles (poor resolution, and a point above the ground, e.g. a bench top,
   /// maps far away). Default 2.5.
@@ -111,10 +121,11 @@ struct MonoGroundOptions {
   /// RANSAC hypotheses (two-point SE(2) on the ground). Default 64.
   int ransac_iterations = 64;
   /// RANSAC inlier threshold on the ground, in pixels of the image (the ground error is
-  /// converted with each point's ground resolution) (px). Default 2.0.
-  double ransac_threshold_px = 2.0;
-  /// Inlier threshold of the final robust fit (px). Default 1.0.
-  double inlier_threshold_px = 1.0;
+  /// converted with each point's ground resolution) (px). Default 1.0.
+  double ransac_threshold_px = 1.0;
+  /// Inlier threshold of the final robust fit (px); sub-pixel tracks of ground corners agree to
+  /// ~0.1 px. Default 0.4.
+  double inlier_threshold_px = 0.4;
   /// Gauss-Newton iterations of the final fit. Default 6.
   int fit_iterations = 6;
   /// Also estimate the camera's roll and pitch relative to the ground each frame (vibration).

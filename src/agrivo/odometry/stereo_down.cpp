@@ -74,6 +74,8 @@ bool StereoDownOptions::isValid(std::string* why) const {
     return fail("max_height_m must be > min_height_m");
   if (disparity_search_radius_px < 1 || disparity_search_radius_px > 256)
     return fail("disparity_search_radius_px must be in [1, 256]");
+  if (keyframe_disparity_radius_px < 1 || keyframe_disparity_radius_px > 256)
+    return fail("keyframe_disparity_radius_px must be in [1, 256]");
   if (disparity_rows_px < 1 || disparity_rows_px > 32) return fail("disparity_rows_px must be in [1, 32]");
   if (!(stereo_lr_check_px >= 0.0) || !fin(stereo_lr_check_px))
     return fail("stereo_lr_check_px must be >= 0");
@@ -308,14 +310,21 @@ struct StereoDownOdometer::Impl {
     Eigen::Vector2d o;
     Eigen::Matrix2d A;
     double val;
-    stereo_detail::paraboloidPeak(s, p.i, p.j, &o, &A, &val);
+    const bool para = stereo_detail::paraboloidPeak(s, p.i, p.j, &o, &A, &val);
     Eigen::Vector2d pos(s.x0 + p.i + o.x(), s.y0 + p.j + o.y());
+    bool refined = false;
     if (opt.refine_iterations > 0) {
       Eigen::Vector2d r = pos;
       if (stereo_detail::refineTranslation(tpl, right, &r, opt.refine_iterations) &&
-          (r - pos).norm() < 1.0)
+          (r - pos).norm() < 1.0) {
         pos = r;
+        refined = true;
+      }
     }
+    // Neither a proper paraboloid peak along the epipolar line (a ridge, or its top outside
+    // the 3x3 cells) nor a converged refinement: no disparity.
+    const bool proper = para && A(0, 0) > 1e-3 && o.cwiseAbs().maxCoeff() < 0.999;
+    if (opt.strict_stereo_peaks && !refined && !proper) return m;
     m.d = tpl.x - pos.x() - off;
     m.dy = pos.y() - tpl.y;
     m.peak = p.value;
@@ -383,9 +392,10 @@ struct StereoDownOdometer::Impl {
           const bool hint = opt.predict_motion && last_depth > 0 && depth_trusted;
           const double d_pred = hint ? fx * baseline / last_depth : 0.0;
           const double d_exp = opt.predict_motion ? d_pred : last_disparity;
-          StereoMatch m = matchStereo(w.tpl, left, right, d_pred, 6 * opt.disparity_search_radius_px,
-                                      d_exp);
-          if (!m.ok && hint) m = matchStereo(w.tpl, left, right, 0.0, 0, 0.0);
+          // Around the last height (trusted) or over the whole range; a window without a
+          // match there is left out (no costly full-range retry).
+          const StereoMatch m =
+              matchStereo(w.tpl, left, right, d_pred, opt.keyframe_disparity_radius_px, d_exp);
           if (!m.ok) continue;
           w.disparity = m.d;
           w.disparity_y = m.dy;

@@ -86,9 +86,17 @@ struct StereoDownOptions {
   /// Half-width of the disparity search around the disparity predicted from the window's
   /// last height (px). Seed: unused (full range every frame).
   int disparity_search_radius_px = 4;
+  /// Half-width of a new keyframe's disparity search around the disparity of the last
+  /// frame's median height (px), when that frame was well tracked (else the whole range).
+  int keyframe_disparity_radius_px = 40;
   /// Rows searched above and below the epipolar line (px): d_zy, which a calibrated,
   /// synchronised rig keeps near zero. >= 1 (the paraboloid needs three rows). Seed: 3.
   int disparity_rows_px = 1;
+  /// Reject a stereo match whose refinement did not converge unless its paraboloid is a
+  /// proper peak (top inside the 3x3 cells, curvature along the row > 1e-3). Off by default:
+  /// on the simulated plant scenes it removed too many windows (more losses); on
+  /// Middlebury it removes a ridge window off by 1.2 % in depth.
+  bool strict_stereo_peaks = false;
   /// Stereo matches with |d_zy| above this are rejected (px). Seed: none (monitored only).
   double max_disparity_y_px = 1.5;
   /// Left-right check: the right window matched back into the left image must give the same

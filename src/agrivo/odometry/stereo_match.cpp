@@ -43,30 +43,48 @@ bool nccSurface(const Template& tpl, const ImageViewU8& img, int x0, int y0, int
   const double count = static_cast<double>(n) * n;
   const double t_norm = tpl.stddev * count;
   if (!(tpl.stddev > 1e-9)) return true;
-  const std::uint8_t* t = tpl.t.data();
+  // Window sums of I and I^2 from integral images over the searched region; only the
+  // correlation sum T . I is computed per position (a dot product the compiler vectorises).
+  const int rw = out->w + n - 1, rh = out->h + n - 1;
+  thread_local std::vector<std::int64_t> s1, s2;
+  s1.assign(static_cast<std::size_t>(rw + 1) * (rh + 1), 0);
+  s2.assign(static_cast<std::size_t>(rw + 1) * (rh + 1), 0);
+  for (int y = 0; y < rh; ++y) {
+    const std::uint8_t* row = img.row(ya + y) + xa;
+    std::int64_t a1 = 0, a2 = 0;
+    for (int x = 0; x < rw; ++x) {
+      a1 += row[x];
+      a2 += row[x] * row[x];
+      const std::size_t k = static_cast<std::size_t>(y + 1) * (rw + 1) + (x + 1);
+      s1[k] = s1[k - static_cast<std::size_t>(rw + 1)] + a1;
+      s2[k] = s2[k - static_cast<std::size_t>(rw + 1)] + a2;
+    }
+  }
+  auto box = [&](const std::vector<std::int64_t>& S, int x, int y) {
+    const std::size_t W = static_cast<std::size_t>(rw + 1);
+    return S[(y + n) * W + (x + n)] - S[y * W + (x + n)] - S[(y + n) * W + x] + S[y * W + x];
+  };
+  thread_local std::vector<std::int16_t> t16;
+  t16.resize(tpl.t.size());
+  for (std::size_t k = 0; k < tpl.t.size(); ++k) t16[k] = static_cast<std::int16_t>(tpl.t[k]);
+  const std::int16_t* t = t16.data();
   for (int py = ya; py < yb; ++py) {
     for (int px = xa; px < xb; ++px) {
-      std::uint32_t sti = 0, si = 0, sii = 0;
+      std::int32_t sti = 0;
       for (int r = 0; r < n; ++r) {
         const std::uint8_t* ip = img.row(py + r) + px;
-        const std::uint8_t* tp = t + static_cast<std::size_t>(r) * n;
-        std::uint32_t a = 0, b = 0, c = 0;
-        for (int k = 0; k < n; ++k) {
-          const std::uint32_t iv = ip[k];
-          a += static_cast<std::uint32_t>(tp[k]) * iv;
-          b += iv;
-          c += iv * iv;
-        }
-        sti += a;
-        si += b;
-        sii += c;
+        const std::int16_t* tp = t + static_cast<std::size_t>(r) * n;
+        std::int32_t acc = 0;
+        for (int k = 0; k < n; ++k) acc += static_cast<std::int32_t>(tp[k]) * static_cast<std::int16_t>(ip[k]);
+        sti += acc;
       }
+      const double si = static_cast<double>(box(s1, px - xa, py - ya));
+      const double sii = static_cast<double>(box(s2, px - xa, py - ya));
       const double mi = si / count;
       const double var_i = sii / count - mi * mi;
       if (var_i <= 1e-9) continue;
       const double num = static_cast<double>(sti) - count * tpl.mean * mi;
-      out->v[static_cast<std::size_t>(py - ya) * out->w + (px - xa)] =
-          static_cast<double>(num / (t_norm * std::sqrt(var_i)));
+      out->v[static_cast<std::size_t>(py - ya) * out->w + (px - xa)] = num / (t_norm * std::sqrt(var_i));
     }
   }
   return true;
