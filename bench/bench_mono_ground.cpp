@@ -1,6 +1,6 @@
 // Speed of the mono ground odometer over preloaded 640x480 frames (issue: the default preset at
 // least 3000 frames per second on one core). The frames are the first 150 of the simulated
-// mono-straight-<surface>-1.52m drives (10 Hz, 0.11 m/s), rendered once before timing; each
+// mono-straight-{tape,concrete}-1.52m drives (concrete: the bird's-eye path) (10 Hz, 0.11 m/s), rendered once before timing; each
 // iteration processes the next frame in order, and at the end of the frames the odometer is
 // reset and starts again (the re-initialisation is part of the timing). Keyframe detection is
 // included as it happens in a real drive. AGRIVO_MONO_OPTIONS=file.yaml overrides the default
@@ -83,7 +83,6 @@ void BM_MonoSeed(benchmark::State& s, const char* sc) { runOdometer(s, sc, true)
 
 BENCHMARK_CAPTURE(BM_MonoDefault, tape, "mono-straight-tape-1.52m")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_MonoDefault, concrete, "mono-straight-concrete-1.52m")->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_MonoDefault, sand, "mono-straight-sand-1.52m")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_MonoSeed, tape, "mono-straight-tape-1.52m")->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -56,7 +56,6 @@ void runOdometer(benchmark::State& state, const StereoDownOptions& options) {
   const Pairs& p = pairs();
   StereoDownOdometer odo(p.rig, options);
   std::size_t k = 0;
-  TimeNs t_offset = 0;
   int lost = 0;
   for (auto _ : state) {
     if (k == p.images.size()) {
@@ -66,7 +65,7 @@ void runOdometer(benchmark::State& state, const StereoDownOptions& options) {
       state.ResumeTiming();
     }
     const StereoDownResult r =
-        odo.process(view(p.images[k][0]), view(p.images[k][1]), p.stamps[k] + t_offset);
+        odo.process(view(p.images[k][0]), view(p.images[k][1]), p.stamps[k]);
     lost += r.status == TrackingStatus::kLost;
     benchmark::DoNotOptimize(r.pose_W_V);
     ++k;

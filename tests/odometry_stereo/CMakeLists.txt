@@ -7,4 +7,4 @@ agrivo_add_test(test_stereo_down SOURCES test_stereo_down.cpp
 agrivo_add_test(test_stereo_down_acceptance SOURCES test_stereo_down_acceptance.cpp
                 DEPS agrivo::odometry agrivo::sim agrivo::camera LABELS acceptance)
 agrivo_add_test(test_stereo_down_real SOURCES test_stereo_down_real.cpp
-                DEPS agrivo::odometry agrivo::camera opencv_imgcodecs opencv_imgproc)
+                DEPS agrivo::odometry agrivo::io agrivo::camera opencv_imgcodecs opencv_imgproc)

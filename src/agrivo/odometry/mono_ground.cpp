@@ -902,13 +902,12 @@ struct MonoGroundOdometer::Impl {
     bool redetect = false;
     if (kf_reference == 0) {
       kf_reference = static_cast<std::size_t>(n_in);
-      // Hysteresis: dense below the fraction, back to the coarse grid only well above it.
-      const double fraction = static_cast<double>(n_in) / static_cast<double>(n);
+      // Once much of the view is seen to be off the ground, stay dense until reset().
+      const double fraction =
+          static_cast<double>(n_in) / static_cast<double>(std::max<std::size_t>(1, kf_initial));
       if (!dense_grid && opt.dense_grid_factor > 1 && fraction < opt.dense_below_inlier_fraction) {
         dense_grid = true;
         redetect = true;  // take a dense keyframe now
-      } else if (dense_grid && fraction > 0.5 * (1.0 + opt.dense_below_inlier_fraction)) {
-        dense_grid = false;
       }
     }
     const double ratio = static_cast<double>(n_in) / static_cast<double>(std::max<std::size_t>(1, kf_reference));

@@ -91,12 +91,13 @@ struct MonoGroundOptions {
   int grid_cols = 12;
   int grid_rows = 8;  ///< see grid_cols
   /// Where much of the view is not ground (benches, plants), few cells hold ground corners: when
-  /// the inlier fraction of the first frame tracked on a keyframe falls below
+  /// the fraction of a keyframe's corners that are inliers on the first frame tracked against
+  /// it falls below
   /// dense_below_inlier_fraction, the following keyframes use a grid dense_grid_factor times
-  /// finer in each direction (a new keyframe is taken at once), until the fraction on a dense
-  /// keyframe exceeds (1 + dense_below_inlier_fraction) / 2. Defaults 2 and 0.6.
+  /// finer in each direction (a new keyframe is taken at once), until reset(). Defaults 2
+  /// and 0.85 (on open ground 90-100 % of the tracks are inliers).
   int dense_grid_factor = 2;
-  double dense_below_inlier_fraction = 0.6;  ///< see dense_grid_factor
+  double dense_below_inlier_fraction = 0.85;  ///< see dense_grid_factor
   /// Only ground within this horizontal distance from the body origin is used (m): far ground
   /// is seen at grazing angles (poor resolution, and a point above the ground, e.g. a bench top,
   /// maps far away). Default 2.5.

@@ -392,10 +392,10 @@ struct StereoDownOdometer::Impl {
           const bool hint = opt.predict_motion && last_depth > 0 && depth_trusted;
           const double d_pred = hint ? fx * baseline / last_depth : 0.0;
           const double d_exp = opt.predict_motion ? d_pred : last_disparity;
-          // Around the last height (trusted) or over the whole range; a window without a
-          // match there is left out (no costly full-range retry).
-          const StereoMatch m =
+          // Around the last height (trusted), then over the whole range.
+          StereoMatch m =
               matchStereo(w.tpl, left, right, d_pred, opt.keyframe_disparity_radius_px, d_exp);
+          if (!m.ok && hint) m = matchStereo(w.tpl, left, right, 0.0, 0, 0.0);
           if (!m.ok) continue;
           w.disparity = m.d;
           w.disparity_y = m.dy;

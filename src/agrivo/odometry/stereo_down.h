@@ -43,9 +43,9 @@ struct StereoDownOptions {
   /// Side of the square NCC window (px, odd, >= 7). Seed: 51 (~40 x 40 mm at 0.45 m).
   int window_size = 31;
   /// Windows across the image (columns of the grid). Seed: 1 (one window at the centre).
-  int windows_x = 4;
+  int windows_x = 5;
   /// Windows along the image (rows of the grid). Seed: 1.
-  int windows_y = 3;
+  int windows_y = 4;
   /// Fraction of the image width / height the grid of window centres spans (0..1]; the
   /// centres are spread evenly over it, centred on the image. Seed: unused (one window).
   double grid_extent = 0.75;
@@ -75,20 +75,23 @@ struct StereoDownOptions {
   /// stay in the image at the next frame (or were matched now).
   double keyframe_min_fraction = 0.5;
   /// A new keyframe is also taken when the mean NCC peak of the matched windows falls below
-  /// this (the view has changed too much: relief parallax, rotation, light).
+  /// this (the view has changed too much: relief parallax, rotation, light). Seed: 0.
   double keyframe_min_peak = 0.85;
 
   // ---- stereo ----
-  /// Smallest / largest camera-to-ground distance searched when no height is known (m): the
-  /// disparity search spans f b / max .. f b / min. z_min also enters v_max (eq. 5).
+  /// Smallest camera-to-ground distance searched when no height is known (m): the disparity
+  /// search spans f b / max_height_m .. f b / min_height_m. Also the z_min of eq. 5 when no
+  /// window was measured.
   double min_height_m = 0.2;
+  /// Largest camera-to-ground distance searched when no height is known (m).
   double max_height_m = 1.5;
   /// Half-width of the disparity search around the disparity predicted from the window's
   /// last height (px). Seed: unused (full range every frame).
   int disparity_search_radius_px = 4;
   /// Half-width of a new keyframe's disparity search around the disparity of the last
-  /// frame's median height (px), when that frame was well tracked (else the whole range).
-  int keyframe_disparity_radius_px = 40;
+  /// frame's median height (px), when that frame was well tracked; the whole range when it
+  /// was not, or when nothing is found there.
+  int keyframe_disparity_radius_px = 24;
   /// Rows searched above and below the epipolar line (px): d_zy, which a calibrated,
   /// synchronised rig keeps near zero. >= 1 (the paraboloid needs three rows). Seed: 3.
   int disparity_rows_px = 1;
@@ -109,7 +112,7 @@ struct StereoDownOptions {
   double gate_range = 0.1;
   /// Validation gate: score = NCC - weight x distance to the expected match (1/px).
   double gate_distance_weight = 0.01;
-  /// Matches whose NCC peak is below this are rejected.
+  /// Matches whose NCC peak is below this are rejected. Seed: -1 (the gate always picks one).
   double min_peak = 0.6;
   /// Lucas-Kanade iterations refining the paraboloid's sub-pixel peak (0: paraboloid only,
   /// seed).
@@ -123,7 +126,8 @@ struct StereoDownOptions {
   /// covariance (0.1 px matching noise), exceeds max(this, 3 x the median) are outliers.
   double outlier_threshold_sigma = 5.0;
   /// Planar fits (mono mode, seed): windows whose horizontal residual exceeds
-  /// min(this, max(4 x 1.48 MAD, this / 4)) are outliers (m).
+  /// min(this, max(4 x 1.48 MAD, this / 4)) are outliers (m). Stereo fit: the first inliers
+  /// are the windows whose horizontal translation lies within this of the median one.
   double outlier_threshold_m = 0.002;
   /// At least this many windows must enter the fit (>= 1; >= 2 with heading estimate; 4 lets
   /// the outlier test see one bad window among them). Seed: 1.
