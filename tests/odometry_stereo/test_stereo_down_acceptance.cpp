@@ -30,7 +30,7 @@ std::vector<test::StereoRun> runBoth(sim::Scenario sc, int max_frames = 0) {
 
 TEST(StereoDownAcceptance, LatheFlatAndUneven) {
   // Issue 5 asks for at most 0.1 % on every track (mean 0.05 %). Measured (default / seed):
-  // soil flat +0.029 % / +0.24 %, sugar beet with weeds uneven -0.12 % / -3.05 %: the flat
+  // soil flat +0.009 % / +0.24 %, sugar beet with weeds uneven -0.157 % / -3.05 %: the flat
   // track meets the limit, the uneven one does not (see docs/odometry_stereo.md); the uneven
   // track is guarded at 0.3 % and at five times better than the seed.
   const auto flat = runBoth(sim::namedScenario("lathe-soil-flat"));
@@ -43,7 +43,7 @@ TEST(StereoDownAcceptance, LatheFlatAndUneven) {
 }
 
 TEST(StereoDownAcceptance, Dynamic5HzWithBlurAndMissingFrames) {
-  // Issue 5: at most 0.05 %. Measured +0.15 % (seed -3.0 %): not met; guarded at 0.3 %.
+  // Issue 5: at most 0.05 %. Measured -0.12 % (seed -3.0 %): not met; guarded at 0.3 %.
   const auto runs = runBoth(sim::namedScenario("stereo-dynamic-5hz"));
   EXPECT_LT(std::abs(runs[0].distanceError()), 0.003);
   int skipped = 0;
@@ -53,7 +53,7 @@ TEST(StereoDownAcceptance, Dynamic5HzWithBlurAndMissingFrames) {
 
 TEST(StereoDownAcceptance, FieldDriveFirstMetreAndAHalf) {
   // Issue 5 (whole 5 m drive): end point at most 0.5 %, heading at most 0.5 deg; the whole
-  // drive measured 0.39 % and 0.27 deg (bench/eval_stereo_down).
+  // drive measured 0.38 % and 0.17 deg (bench/eval_stereo_down).
   const auto runs = runBoth(sim::namedScenario("stereo-field-5m"), 91);
   EXPECT_LT(runs[0].endPointError(), 0.005);
   EXPECT_LT(std::abs(runs[0].headingError()), 0.5 * kDeg);

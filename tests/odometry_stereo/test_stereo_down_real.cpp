@@ -133,7 +133,7 @@ TEST(StereoDownReal, EurocStandingStillDoesNotDrift) {
               tracked, 1000 * odo.sinceMark().distance(), 1000 * worst);
   EXPECT_GE(tracked, 15);
   // "Under 5 mm of motion in all", read as the pose never more than 5 mm from where it
-  // started (measured 4.2 mm). The path length, which adds up the jitter of every step
+  // started (measured 4.4 mm). The path length, which adds up the jitter of every step
   // (~0.8 mm with the scene ~2 m away), is 15 mm: reported, not asserted.
   EXPECT_LT(worst, 0.005);
 }

@@ -100,6 +100,8 @@ StereoDownOptions parseStereoDownOptions(const std::string& text, StereoDownOpti
     else if (name == "default") base = StereoDownOptions::defaultPreset();
     else throw IoError(file_name, lineOf(p), "key 'preset': expected seed or default, got '" + name + "'");
   }
+  std::string bad_key;
+  int bad_line = 0;
   for (auto it = root.begin(); it != root.end(); ++it) {
     const std::string key = it->first.Scalar();
     if (key == "preset") continue;
@@ -122,16 +124,18 @@ StereoDownOptions parseStereoDownOptions(const std::string& text, StereoDownOpti
                         (it->second.IsScalar() ? it->second.Scalar() : std::string("<not a scalar>")) +
                         "' (expected the type of " + f->write(before) + ")");
     }
-    std::string why;
-    if (!base.isValid(&why)) {
-      // Only report the key when this key made the options invalid.
-      std::string why_before;
-      if (before.isValid(&why_before))
-        throw IoError(file_name, lineOf(it->second), "key '" + key + "': " + why);
+    // Options are checked together at the end (one key may be valid only with a later one,
+    // e.g. estimate_heading with min_windows); remember the key that first broke them.
+    if (bad_key.empty() && before.isValid() && !base.isValid()) {
+      bad_key = key;
+      bad_line = lineOf(it->second);
     }
   }
   std::string why;
-  if (!base.isValid(&why)) throw IoError(file_name, 0, "invalid options: " + why);
+  if (!base.isValid(&why)) {
+    if (!bad_key.empty()) throw IoError(file_name, bad_line, "key '" + bad_key + "': " + why);
+    throw IoError(file_name, 0, "invalid options: " + why);
+  }
   return base;
 }
 

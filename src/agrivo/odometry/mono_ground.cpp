@@ -611,10 +611,17 @@ struct MonoGroundOdometer::Impl {
     }
     r.status = TrackingStatus::kTracking;
     r.step = *best_T;
+    // Covariance: residual variance per coordinate, sum / (2n - 3); heading variance that over
+    // the n features' squared spread about their centroid.
     const double dof = std::max<double>(1.0, 2.0 * static_cast<double>(a.size()) - 3.0);
     const double var = std::max(best / dof, 1e-8);
-    r.step_covariance = Eigen::Matrix3d::Identity() * var;
-    r.step_covariance(2, 2) = var / std::max(1e-4, 0.01);  // rad^2 from ~10 cm feature spread
+    Eigen::Vector2d mb = Eigen::Vector2d::Zero();
+    for (const auto& p : b) mb += p;
+    mb /= static_cast<double>(b.size());
+    double spread = 0.0;
+    for (const auto& p : b) spread += (p - mb).squaredNorm();
+    r.step_covariance = Eigen::Matrix3d::Identity() * (var / static_cast<double>(a.size()));
+    r.step_covariance(2, 2) = var / std::max(spread, 1e-6);
     r.quality = static_cast<double>(a.size()) / std::max(1.0, static_cast<double>(opt.seed_features));
     r.rms_px = 0.0;
   }

@@ -92,10 +92,9 @@ struct MonoGroundOptions {
   int grid_rows = 8;  ///< see grid_cols
   /// Where much of the view is not ground (benches, plants), few cells hold ground corners: when
   /// the fraction of a keyframe's corners that are inliers on the first frame tracked against
-  /// it falls below
-  /// dense_below_inlier_fraction, the following keyframes use a grid dense_grid_factor times
-  /// finer in each direction (a new keyframe is taken at once), until reset(). Defaults 2
-  /// and 0.85 (on open ground 90-100 % of the tracks are inliers).
+  /// it falls below dense_below_inlier_fraction, a new keyframe is taken at once and it and all
+  /// later ones use a grid dense_grid_factor times finer in each direction, until reset().
+  /// Defaults 2 and 0.85 (on open ground 90-100 % of the corners are inliers). Factor 1: off.
   int dense_grid_factor = 2;
   double dense_below_inlier_fraction = 0.85;  ///< see dense_grid_factor
   /// Only ground within this horizontal distance from the body origin is used (m): far ground
