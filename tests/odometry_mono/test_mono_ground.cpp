@@ -183,8 +183,9 @@ TEST(MonoGroundOdometer, BlackAndSaturatedFramesAreLostAndThePoseIsKept) {
   const cv::Mat flat(480, 640, CV_8U, cv::Scalar(128));
   odo.process(view(img), 0);
   odo.process(view(img), 100'000'000);
-  for (const cv::Mat* bad : {&black, &white, &flat}) {
-    const MonoGroundResult r = odo.process(view(*bad), 200'000'000 + 100'000'000 * (bad - &black));
+  const cv::Mat* bad_frames[] = {&black, &white, &flat};
+  for (int k = 0; k < 3; ++k) {
+    const MonoGroundResult r = odo.process(view(*bad_frames[k]), 200'000'000 + 100'000'000LL * k);
     EXPECT_EQ(r.status, TrackingStatus::kLost);
     EXPECT_FALSE(r.message.empty());
     EXPECT_GT(r.step_covariance(0, 0), 1e3);
