@@ -38,13 +38,21 @@ std::vector<double> numbers(const std::string& row) {
   return v;
 }
 
-/// A short simulated drive (0.15 m over the tape floor, 14 frames), rendered once.
+/// A short simulated drive (0.15 m over the tape floor, 14 frames), rendered once and shared
+/// by the tests of this file. CTest runs them as parallel processes: each renders into its own
+/// folder and renames it into place, so no test ever sees a half-written sequence.
 const std::filesystem::path& tapeSequence() {
   static const std::filesystem::path dir = [] {
     const auto d = std::filesystem::path(AGRIVO_TEST_TMP_DIR) / "cli_odometry_tape";
-    if (!std::filesystem::exists(d / "groundtruth.tum")) {
-      const CliResult r = runCli("simulate mono-straight-tape-0.15m -o " + q(d));
+    if (!std::filesystem::exists(d)) {
+      const auto tmp = std::filesystem::path(AGRIVO_TEST_TMP_DIR) /
+                       ("cli_odometry_tape.tmp" + std::to_string(::getpid()));
+      std::filesystem::remove_all(tmp);
+      const CliResult r = runCli("simulate mono-straight-tape-0.15m -o " + q(tmp));
       EXPECT_EQ(r.exit_code, 0) << r.err;
+      std::error_code ec;
+      std::filesystem::rename(tmp, d, ec);  // fails when another process was first: keep theirs
+      if (ec) std::filesystem::remove_all(tmp);
     }
     return d;
   }();
