@@ -16,6 +16,7 @@
 #include "agrivo/calib/board.h"
 #include "agrivo/calib/drive.h"
 #include "agrivo/calib/ground.h"
+#include "agrivo/calib/ground_pair.h"
 #include "agrivo/calib/intrinsics.h"
 #include "agrivo/calib/stereo.h"
 #include "agrivo/core/error.h"
@@ -23,6 +24,7 @@
 #include "agrivo/io/calibration_io.h"
 #include "agrivo/io/calibration_report.h"
 #include "agrivo/io/sequence.h"
+#include "agrivo/io/trajectory_io.h"
 #include "commands.h"
 
 namespace agrivo::cli {
@@ -426,6 +428,14 @@ struct GroundArgs {
   double distance_std = 0.005;
   std::string preset = "default";
   bool no_yaw = false;
+  // pair method
+  std::vector<std::string> pair;  // IMG0 IMG1
+  std::string poses;              // trajectory file of the camera's poses
+  std::string pose_rows;          // "I,J"
+  std::string camera_motion;      // X,Y,Z,ROLL_DEG,PITCH_DEG,YAW_DEG: camera 1 in camera 0
+  double nominal_height = 0.0;
+  double max_range = 20.0;
+  double half_width = 4.0;
   std::string out;
   bool force = false;
 };
@@ -612,18 +622,118 @@ void runGroundDrive(const GroundArgs& a, const CameraCalibration& cam, Context& 
   ctx.exit_code = 0;
 }
 
+std::vector<double> parseNumbers(const std::string& text, const std::string& option, const std::string& form,
+                                 std::size_t count) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t n = 0;
+      v.push_back(std::stod(item, &n));
+      if (n != item.size()) throw std::invalid_argument(item);
+    } catch (const std::logic_error&) {
+      throw CLI::ValidationError(option, fmt::format("\"{}\" is not {}", text, form));
+    }
+  }
+  if (v.size() != count) throw CLI::ValidationError(option, fmt::format("\"{}\" is not {}", text, form));
+  return v;
+}
+
+void runGroundPair(const GroundArgs& a, const CameraCalibration& cam, Context& ctx) {
+  if (a.pair.size() != 2) throw CLI::ValidationError("--pair", "give two images: IMG0 IMG1");
+  if (a.poses.empty() == a.camera_motion.empty())
+    throw CLI::ValidationError("--poses/--camera-motion", "the pair method needs the known motion: give --poses FILE "
+                                                          "--pose-rows I,J or --camera-motion X,Y,Z,ROLL,PITCH,YAW");
+  // The known motion: camera 1 in camera 0.
+  SE3d T_c0_c1;
+  std::string motion_from;
+  if (!a.poses.empty()) {
+    if (a.pose_rows.empty()) throw CLI::RequiredError("--pose-rows (the rows of IMG0 and IMG1 in --poses)");
+    const std::vector<double> rows = parseNumbers(a.pose_rows, "--pose-rows", "I,J (two row numbers, from 0)", 2);
+    const LoadedTrajectory tr = readTrajectory(a.poses);
+    for (double r : rows)
+      if (r < 0.0 || r != std::floor(r) || r >= static_cast<double>(tr.trajectory.size()))
+        throw CLI::ValidationError("--pose-rows", fmt::format("row {} is not in {} (rows 0 .. {})", r, a.poses,
+                                                              tr.trajectory.size() - 1));
+    const std::size_t i = static_cast<std::size_t>(rows[0]), j = static_cast<std::size_t>(rows[1]);
+    T_c0_c1 = tr.trajectory[i].T_w_b.inverse() * tr.trajectory[j].T_w_b;
+    motion_from = fmt::format("{} ({}), rows {} and {}", a.poses, toString(tr.format), i, j);
+  } else {
+    const std::vector<double> v =
+        parseNumbers(a.camera_motion, "--camera-motion", "X,Y,Z,ROLL_DEG,PITCH_DEG,YAW_DEG (metres, degrees)", 6);
+    T_c0_c1 = SE3d::fromRollPitchYaw(deg2rad(v[3]), deg2rad(v[4]), deg2rad(v[5]), Eigen::Vector3d(v[0], v[1], v[2]));
+    motion_from = "--camera-motion";
+  }
+  SE3d T_nominal;
+  if (a.nominal_height > 0.0) {
+    const MountReport m = cam.has_T_BS ? mountReport(cam.T_BS) : MountReport{};
+    T_nominal = cameraMountPose(m.x_m, m.y_m, a.nominal_height, m.pitch_down_rad, m.yaw_rad, m.roll_rad);
+  } else if (cam.has_T_BS) {
+    T_nominal = cam.T_BS;
+  } else {
+    throw CLI::RequiredError("--height (the nominal camera height; " + a.camera + " has no T_BS)");
+  }
+  const cv::Mat i0 = readGrayImage(a.pair[0]), i1 = readGrayImage(a.pair[1]);
+  for (const cv::Mat* m : {&i0, &i1})
+    if (m->cols != cam.camera.width || m->rows != cam.camera.height)
+      throw Error(fmt::format("the images are {}x{} but the camera in {} is {}x{}", m->cols, m->rows, a.camera,
+                              cam.camera.width, cam.camera.height));
+  GroundPairOptions o;
+  o.max_range_m = a.max_range;
+  o.half_width_m = a.half_width;
+  const GroundPairFit r =
+      fitGroundFromPair(cam.camera, T_nominal, ImageViewU8(i0.data, i0.cols, i0.rows, static_cast<std::ptrdiff_t>(i0.step)),
+                        ImageViewU8(i1.data, i1.cols, i1.rows, static_cast<std::ptrdiff_t>(i1.step)), T_c0_c1, o);
+  const Eigen::Vector3d t = T_c0_c1.translation();
+  fmt::print("pair {} -> {}: known camera motion from {}: t = ({:.4f}, {:.4f}, {:.4f}) m, rotation {:.3f} deg\n",
+             a.pair[0], a.pair[1], motion_from, t.x(), t.y(), t.z(), rad2deg(T_c0_c1.rotationAngle()));
+  fmt::print("road window: {:.1f} to {:.1f} m ahead, {:.1f} m to either side (nominal height {:.3f} m)\n",
+             o.min_range_m, o.max_range_m, o.half_width_m, mountReport(T_nominal).height_m);
+  if (!r.ok) {
+    printVerdict(false, r.problems);
+    std::cerr << "agrivo: error: " << (r.problems.empty() ? "no result" : r.problems.front()) << "\n";
+    ctx.exit_code = 1;
+    return;
+  }
+  const double in = 100.0 * r.alignment.inliers / std::max(1, r.alignment.samples);
+  fmt::print("photometric fit of the road plane: {} pixels, {:.0f} % following the plane, RMS {:.2f} grey "
+             "(gain {:.3f}, bias {:+.2f}), {} iterations\n",
+             r.alignment.samples, in, r.alignment.rms_grey, r.alignment.gain, r.alignment.bias, r.alignment.iterations);
+  fmt::print("  height {:.2f} mm (std {:.2f} mm), pitch down {:.3f} deg (std {:.3f}), roll {:.3f} deg (std {:.3f})\n",
+             1e3 * r.photometric_height_m, 1e3 * r.std_dev(0), rad2deg(r.pitch_down_rad), rad2deg(r.std_dev(1)),
+             rad2deg(r.roll_rad), rad2deg(r.std_dev(2)));
+  if (r.check.ok)
+    fmt::print("  the pair measured with it (no known motion): {:.4f} m, known {:.4f} m ({:+.2f} %), heading {:+.4f} "
+               "deg off\n",
+               r.measured_translation_m, r.known_translation_m,
+               100.0 * (r.measured_translation_m / r.known_translation_m - 1.0), rad2deg(r.check_heading_error_rad));
+  printMount("\ncamera over the road (height scaled to the known translation; x, y, yaw kept):", mountReport(r.T_BS),
+             nullptr);
+  printChange(cam, r.T_BS);
+  fmt::print("\n");
+  printVerdict(r.trustworthy, r.problems);
+  if (!mayWrite(r.trustworthy, r.problems, a.force, ctx)) return;
+  writeGround(a.out, cam, r.T_BS);
+  ctx.exit_code = 0;
+}
+
 void runGround(const GroundArgs& a, Context& ctx) {
-  const int methods = !a.images.empty() + (!a.left.empty() || !a.right.empty()) + !a.drive.empty();
+  const int methods =
+      !a.images.empty() + (!a.left.empty() || !a.right.empty()) + !a.drive.empty() + !a.pair.empty();
   if (methods != 1)
     throw CLI::ValidationError("method",
                                "give exactly one of --images (board on the ground), --left/--right (stereo over flat "
-                               "ground) or --drive (straight drive of known length)");
+                               "ground), --drive (straight drive of known length) or --pair (two images with a known "
+                               "motion)");
   const CameraCalibration cam = readCameraCalibration(a.camera);
   if (!a.images.empty()) {
     if (a.board_poses.empty()) throw CLI::RequiredError("--board-pose");
     runGroundBoard(a, cam, ctx);
   } else if (!a.drive.empty()) {
     runGroundDrive(a, cam, ctx);
+  } else if (!a.pair.empty()) {
+    runGroundPair(a, cam, ctx);
   } else {
     if (a.left.empty() || a.right.empty()) throw CLI::RequiredError("--left and --right");
     runGroundStereo(a, cam, ctx);
@@ -696,11 +806,14 @@ void addCalibrateCommand(CLI::App& app, Context& ctx) {
   auto ga = std::make_shared<GroundArgs>();
   CLI::App* gr = cmd->add_subcommand(
       "ground",
-      "The camera's pose over the ground (T_BS: height, pitch, roll, yaw) by one of three methods:\n"
+      "The camera's pose over the ground (T_BS: height, pitch, roll, yaw) by one of four methods:\n"
       "  --images + --board-pose: a board lying flat on the ground at a known place in the vehicle frame;\n"
       "  --left/--right (+ --camera1): a downward stereo rig over flat ground (height and tilt from disparity);\n"
       "  --drive + --distance: a recorded straight drive over a known distance (mono; height and pitch so that\n"
-      "    the mono odometer measures the distance, with its uncertainty).\n"
+      "    the mono odometer measures the distance, with its uncertainty);\n"
+      "  --pair + --poses/--pose-rows or --camera-motion: two images of the road and the camera's known motion\n"
+      "    between them, e.g. from a ground truth (height, pitch and roll from the road plane's image motion; a car's\n"
+      "    forward camera, KITTI).\n"
       "Writes the input calibration with the new T_BS (ground-referenced body frame).");
   gr->add_option("--camera", ga->camera, "calibration of the camera (cam0): intrinsics and, for stereo and drive, "
                                          "the nominal T_BS")
@@ -724,6 +837,26 @@ void addCalibrateCommand(CLI::App& app, Context& ctx) {
       ->check(CLI::IsMember({"default", "seed"}))
       ->capture_default_str();
   gr->add_flag("--keep-yaw", ga->no_yaw, "drive method: do not set the yaw from the track's direction");
+  gr->add_option("--pair", ga->pair, "pair method: IMG0 IMG1, two images of the road from the moving camera")
+      ->expected(2);
+  gr->add_option("--poses", ga->poses,
+                 "pair method: trajectory of the CAMERA's poses (TUM, KITTI as its ground-truth poses/NN.txt, EuRoC "
+                 "CSV; format detected), e.g. a ground truth");
+  gr->add_option("--pose-rows", ga->pose_rows,
+                 "pair method: I,J: the rows of IMG0 and IMG1 in --poses, counted from 0 (KITTI: the frame numbers)");
+  gr->add_option("--camera-motion", ga->camera_motion,
+                 "pair method, instead of --poses: X,Y,Z,ROLL_DEG,PITCH_DEG,YAW_DEG: pose of the camera at IMG1 in the "
+                 "camera frame at IMG0 (OpenCV axes: x right, y down, z forward; R = Rz(yaw) Ry(pitch) Rx(roll))");
+  gr->add_option("--height", ga->nominal_height,
+                 "pair method: nominal camera height (m), the fit's start; needed when --camera has no T_BS (then "
+                 "the camera is taken as level, looking along the vehicle's x axis)")
+      ->check(CLI::PositiveNumber);
+  gr->add_option("--max-range", ga->max_range, "pair method: road used up to this distance ahead (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  gr->add_option("--half-width", ga->half_width, "pair method: road used up to this far to either side (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   gr->add_option("-o,--output", ga->out, "sensor.yaml to write (stereo: output folder for cam0/, cam1/)")->required();
   gr->add_flag("--force", ga->force, "write even a result that is not trustworthy");
   gr->callback([ga, &ctx] { runGround(*ga, ctx); });

@@ -29,3 +29,12 @@ if(TARGET agrivo)
   target_compile_definitions(test_calib_drive PRIVATE AGRIVO_CLI_PATH="$<TARGET_FILE:agrivo>")
   add_dependencies(test_calib_drive agrivo)
 endif()
+# Real KITTI frames (../shared/data/kitti): camera height and tilt fitted on one pair with its
+# ground truth, the other pairs measured with them (skipped when the data is missing).
+agrivo_add_test(test_calib_kitti SOURCES test_calib_kitti.cpp
+  DEPS agrivo::calib agrivo::camera agrivo::io opencv_imgcodecs
+  LABELS calib)
+if(TARGET agrivo)
+  target_compile_definitions(test_calib_kitti PRIVATE AGRIVO_CLI_PATH="$<TARGET_FILE:agrivo>")
+  add_dependencies(test_calib_kitti agrivo)
+endif()
