@@ -151,6 +151,28 @@ TEST(Renderer, RaysHitTheHeightFieldOnItsSurface) {
   EXPECT_GT(hits, 100);
 }
 
+// The march solves the crossing with each bilinear cell exactly: a hit lies on the surface
+// the terrain stores (level 0 here: a footprint far below a texel), for steep rays (every
+// cell looked at) and shallow ones (steps, then the bracket narrowed) alike.
+TEST(Renderer, HitsLieExactlyOnTheStoredBilinearSurface) {
+  auto scene = analyticScene(3, 0.08);
+  Renderer r(scene, downCamera(), downMount());
+  Terrain::Sampler sampler(*scene->ground);
+  int hits = 0;
+  for (const double z0 : {0.453, 0.6})
+    for (double a = -1.5; a <= 1.5; a += 0.25)
+      for (double b = -0.8; b <= 0.8; b += 0.2) {
+        const Eigen::Vector3d o(0.1, -0.2, z0);
+        const Eigen::Vector3d d = Eigen::Vector3d(a, b, -1.0).normalized();
+        const RayHit h = r.castRay(o, d, 0, 1e-5);
+        if (h.what != RayHit::What::kGround) continue;
+        EXPECT_NEAR(h.p_w.z(), static_cast<double>(sampler.height(h.p_w.x(), h.p_w.y(), 0)), 1e-6)
+            << "ray " << d.transpose();
+        ++hits;
+      }
+  EXPECT_GT(hits, 200);
+}
+
 TEST(Renderer, BoxesOccludeTheGroundAndShadowsDarkenIt) {
   auto scene = analyticScene(9);
   BoxObject bench;

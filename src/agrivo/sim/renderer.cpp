@@ -108,14 +108,23 @@ RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Tim
 namespace {
 
 // The state of one ray's march over the height field (see castRays). The march is the loop
-// "for each block along the ray: skip it, or step through it until the ray passes below the
-// surface, then refine the crossing by false position", cut after every height lookup into
-// states, so that the lookups of several rays, independent of one another, overlap: a ray
-// issues its lookup in one round and uses its value in the next, after the other rays have
-// issued theirs, so one lookup's latency (a dependent chain of address arithmetic, tile
+// "for each block along the ray: skip it, or step through it, looking at the bilinear cell at
+// each step's end, until one holds the surface crossing, solved exactly", cut after every
+// cell lookup into rounds, so that the lookups of several rays, independent of one another,
+// overlap: a ray issues its lookup in one round and uses it in the next, after the other rays
+// have issued theirs, so one lookup's latency (a dependent chain of address arithmetic, tile
 // fetch and loads) hides behind the others' instead of adding up.
+//
+// Over one bilinear cell the surface is h = v00 + (v10 - v00) u + (v01 - v00) w + k u w (u, w
+// the position in the cell), and u, w and z are linear in the ray parameter, so z - h is a
+// quadratic in t: its first root in the cell is the exact crossing with the level's bilinear
+// surface. In a block the ray first looks at the cell where it enters (a near-vertical ray
+// usually meets the surface there), then at the cell at the end of each step (steps of
+// march_step_texels texels or of march_step_pixels footprints); when a step's cell starts
+// below the surface, false position narrows the bracket, each new point's cell solved
+// exactly. (Looking at every cell crossed instead costs 25-60 % more on soil and leaves.)
 struct March {
-  enum State : int { kFirst, kStep, kRefine, kDone };
+  enum State : int { kCell, kDone };
   Eigen::Vector3d d;
   double pixel_angle;
   double t_exit, dxy, stretch;
@@ -126,12 +135,15 @@ struct March {
   int guard;
   int state;
   int level;  // level of the current block
-  int side, iter;
+  double du, dw;    // cell coordinates per unit t at the block's level (d.x / texel, d.y / texel)
+  double tu, tw;    // t per cell along x and y at that level (texel / d.x, texel / d.y; 0 if ~0)
+  bool b_known;     // the bracket's far end is known to lie below the surface
+  int iter;         // false-position rounds in this bracket
   double t_leave, nudge, dt;
-  double t_prev, f_prev, t_next;
-  double a, fa, b, fb, c;
+  double a, fa, b, fb;  // bracket [a, b]: the ray above the surface at a (fa > 0 once known)
+  double t_q;           // where the pending cell lookup was made
+  Terrain::Sampler::Cell cell;  // the pending lookup
   double t_hit;
-  double q0, q1;  // heights looked up in this round, used in the next
 };
 
 }  // namespace
@@ -143,20 +155,26 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
   const double hmax = ground.maxHeight(), hmin = ground.minHeight();
   const bool flat = ground.isFlat();
   const double inv_tile_texels = 1.0 / ground.options().tile_texels;
-  const int refine_iterations = options_.refine_iterations;
+  const int max_refine = options_.refine_iterations;
   const double march_step_texels = options_.march_step_texels, march_step_pixels = options_.march_step_pixels;
   constexpr int kPacket = 16;
   March m[kPacket];
   int active[kPacket];
 
-  auto f = [&](const March& s, double t) {
-    const Eigen::Vector3d p = o + t * s.d;
-    return p.z() - static_cast<double>(sampler.height(p.x(), p.y(), s.level));
+  auto lookup = [&](March& s, double t) {
+    s.t_q = t;
+    sampler.heightCell(s.level, o.x() + t * s.d.x(), o.y() + t * s.d.y(), &s.cell);
+  };
+  // False position inside the bracket (kept strictly inside it).
+  auto falsePosition = [](const March& s) {
+    double c = (s.fa - s.fb) != 0.0 ? s.a + s.fa * (s.b - s.a) / (s.fa - s.fb) : 0.5 * (s.a + s.b);
+    if (!(c > s.a && c < s.b)) c = 0.5 * (s.a + s.b);
+    return c;
   };
   // March block by block from t: where the ray stays above a block's maximum height it skips
   // the block (whole tiles first, then blocks; a tile is looked at once, when the ray enters
-  // it); in the first block that may hold the surface, it issues the lookups of the block's
-  // first point and first step (state kFirst), or ends the march.
+  // it); in the first block that may hold the surface, it issues the lookup of the cell where
+  // the ray enters (state kCell), or ends the march.
   auto walk = [&](March& s, double t) {
     const Eigen::Vector3d& d = s.d;
     for (; s.guard < 100000 && t < s.t_exit; ++s.guard) {
@@ -216,48 +234,159 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
         }
         t0 = t_below;
       }
-      // Inside the block, steps of a fraction of a texel or of the sub-sample's footprint
-      // (stretched along the ray at grazing incidence).
+      if (!(t0 < t_leave)) {
+        t = t_leave + nudge;
+        continue;
+      }
+      // Steps of a few texels or of the sub-sample's footprint (stretched along the ray at
+      // grazing incidence).
       const double step_m = std::max(march_step_texels * texel, march_step_pixels * footprint * s.stretch);
-      s.dt = s.dxy > 1e-12 ? step_m * s.inv_dxy : t_leave - t0;
+      s.dt = s.dxy > 1e-12 ? std::max(step_m * s.inv_dxy, 1e-9) : t_leave - t0;
       s.level = level;
       s.t_leave = t_leave;
       s.nudge = nudge;
-      s.t_prev = t0;
-      s.q0 = f(s, t0);
-      if (t0 < t_leave) {
-        s.t_next = std::min(t_leave, t0 + std::max(s.dt, 1e-9));
-        s.q1 = f(s, s.t_next);
-      }
-      s.state = March::kFirst;
+      s.du = d.x() / texel;
+      s.dw = d.y() / texel;
+      s.tu = texel * s.inv_dx;
+      s.tw = texel * s.inv_dy;
+      // The first lookup is the cell where the ray enters: it gives the value at t0 (or the
+      // crossing, when it lies in that cell).
+      s.a = t0;
+      s.fa = 1.0;  // not known yet: the cell at a gives it
+      s.b = std::min(t_leave, t0 + s.dt);
+      s.b_known = false;
+      s.iter = 0;
+      lookup(s, std::min(t0 + nudge, 0.5 * (t0 + s.b)));
+      s.state = March::kCell;
       return;
     }
     s.state = March::kDone;
   };
-  // The lookup at t_next (the ray above the surface at t_prev) came back as f_next.
-  auto stepped = [&](March& s, double f_next) {
-    if (f_next <= 0.0) {  // bracketed: refine by false position (Illinois)
-      s.a = s.t_prev;
-      s.fa = s.f_prev;
-      s.b = s.t_next;
-      s.fb = f_next;
-      s.side = 0;
-      s.iter = 0;
-      s.c = (s.fa - s.fb) != 0.0 ? s.b - s.fb * (s.b - s.a) / (s.fb - s.fa) : 0.5 * (s.a + s.b);
-      s.q0 = f(s, s.c);
-      s.state = March::kRefine;
+  // No crossing up to a, the bracket's far end not known to be below the surface: look at
+  // the step's end, or step on, or leave the block.
+  auto moveOn = [&](March& s) {
+    if (s.a < s.b - 1e-12 * (1.0 + s.b)) {
+      lookup(s, s.b);
       return;
     }
-    s.t_prev = s.t_next;
-    s.f_prev = f_next;
-    if (s.t_prev < s.t_leave) {
-      s.t_next = std::min(s.t_leave, s.t_prev + std::max(s.dt, 1e-9));
-      s.q1 = f(s, s.t_next);
-      s.state = March::kStep;
-    } else {
+    if (s.b >= s.t_leave) {
       ++s.guard;
       walk(s, s.t_leave + s.nudge);
+      return;
     }
+    s.a = s.b;
+    s.b = std::min(s.t_leave, s.a + s.dt);
+    lookup(s, s.b);
+  };
+  // The pending cell lookup came back: solve z - h = 0 over the part of the bracket [a, b]
+  // inside that cell, then finish, narrow the bracket, step on, or leave the block.
+  auto cellDone = [&](March& s) {
+    if (++s.guard > 100000) {  // cannot happen with finite input; a miss rather than a hang
+      s.state = March::kDone;
+      return;
+    }
+    const Terrain::Sampler::Cell& c = s.cell;
+    const double du = s.du, dw = s.dw;
+    // The cell's extent along the ray, relative to t_q, cut to the bracket.
+    double lo = s.a - s.t_q, hi = s.b - s.t_q;
+    if (s.tu > 0.0) {
+      lo = std::max(lo, -c.u * s.tu);
+      hi = std::min(hi, (1.0 - c.u) * s.tu);
+    } else if (s.tu < 0.0) {
+      lo = std::max(lo, (1.0 - c.u) * s.tu);
+      hi = std::min(hi, -c.u * s.tu);
+    }
+    if (s.tw > 0.0) {
+      lo = std::max(lo, -c.w * s.tw);
+      hi = std::min(hi, (1.0 - c.w) * s.tw);
+    } else if (s.tw < 0.0) {
+      lo = std::max(lo, (1.0 - c.w) * s.tw);
+      hi = std::min(hi, -c.w * s.tw);
+    }
+    if (hi < lo) hi = lo;  // rounding at a cell corner
+    // Quick test: the ray (descending) stays above the cell's highest corner, which bounds
+    // the bilinear surface over it: no crossing here.
+    const float cmax = std::max(std::max(c.v00, c.v10), std::max(c.v01, c.v11));
+    if (o.z() + (s.t_q + hi) * s.d.z() > static_cast<double>(cmax) && !s.b_known) {
+      s.a = s.t_q + std::max(hi, 0.0);
+      s.fa = o.z() + s.a * s.d.z() - static_cast<double>(cmax);  // a lower bound: > 0
+      moveOn(s);
+      return;
+    }
+    const double e10 = static_cast<double>(c.v10) - static_cast<double>(c.v00);
+    const double e01 = static_cast<double>(c.v01) - static_cast<double>(c.v00);
+    const double k = static_cast<double>(c.v00) - static_cast<double>(c.v10) - static_cast<double>(c.v01) +
+                     static_cast<double>(c.v11);
+    const double h_q = static_cast<double>(c.v00) + e10 * c.u + e01 * c.w + k * c.u * c.w;
+    // z - h = f0 + f1 tau + f2 tau^2, tau = t - t_q.
+    const double f0 = o.z() + s.t_q * s.d.z() - h_q;
+    const double f1 = s.d.z() - (e10 + k * c.w) * du - (e01 + k * c.u) * dw;
+    const double f2 = -k * du * dw;
+    auto fq = [&](double tau) { return f0 + tau * (f1 + tau * f2); };
+    const double f_lo = fq(lo), f_hi = fq(hi);
+    const bool cell_starts_late = lo > s.a - s.t_q;
+    if (cell_starts_late && f_lo <= 0.0) {
+      // The crossing lies before this cell, between a and the cell's start: narrow to it.
+      s.b = s.t_q + lo;
+      s.fb = f_lo;
+      s.b_known = true;
+      if (++s.iter > max_refine) {
+        s.t_hit = s.b;
+        s.state = March::kDone;
+        return;
+      }
+      lookup(s, falsePosition(s));
+      return;
+    }
+    // The first root in [lo, hi], if any.
+    double r_hi = hi;
+    bool root = false;
+    if (f_lo <= 0.0) {
+      s.t_hit = s.t_q + lo;
+      s.state = March::kDone;
+      return;
+    }
+    if (f_hi <= 0.0) {
+      root = true;
+    } else if (f2 > 0.0) {  // convex: may dip below zero inside the cell
+      const double tv = -f1 / (2.0 * f2);
+      if (tv > lo && tv < hi && fq(tv) <= 0.0) {
+        root = true;
+        r_hi = tv;
+      }
+    }
+    if (root) {
+      // f(lo) > 0 >= f(r_hi): one root in between.
+      const double f_r = fq(r_hi);
+      double tau = lo + f_lo * (r_hi - lo) / (f_lo - f_r);  // linear: exact when f2 = 0
+      if (std::fabs(f2) * (r_hi - lo) * (r_hi - lo) > 1e-9 * (std::fabs(f_lo) + std::fabs(f_r))) {
+        const double disc = std::max(0.0, f1 * f1 - 4.0 * f2 * f0);
+        const double q = -0.5 * (f1 + std::copysign(std::sqrt(disc), f1));
+        const double r1 = q / f2, r2 = q != 0.0 ? f0 / q : r1;
+        const double slack = 1e-9 * (r_hi - lo) + 1e-15;
+        double best_r = kInf;
+        if (r1 >= lo - slack && r1 <= r_hi + slack) best_r = r1;
+        if (r2 >= lo - slack && r2 <= r_hi + slack) best_r = std::min(best_r, r2);
+        if (best_r < kInf) tau = std::clamp(best_r, lo, r_hi);
+      }
+      s.t_hit = s.t_q + tau;
+      s.state = March::kDone;
+      return;
+    }
+    // No crossing in this cell: the ray is above the surface at the cell's end (and at t_q,
+    // which keeps the march moving when rounding puts the end a hair before it).
+    s.a = s.t_q + std::max(hi, 0.0);
+    s.fa = f_hi;
+    if (s.b_known) {
+      if (s.a >= s.b || ++s.iter > max_refine) {
+        s.t_hit = s.b;
+        s.state = March::kDone;
+        return;
+      }
+      lookup(s, falsePosition(s));
+      return;
+    }
+    moveOn(s);
   };
 
   for (int base = 0; base < n; base += kPacket) {
@@ -312,52 +441,13 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
       }
     }
 
-    // Round by round: each active ray uses the values it looked up in the last round and
-    // issues its next lookup.
+    // Round by round: each active ray uses the cell it looked up in the last round and issues
+    // its next lookup.
     while (n_active > 0) {
       int still = 0;
       for (int i = 0; i < n_active; ++i) {
         March& s = m[active[i]];
-        switch (s.state) {
-          case March::kFirst:
-            s.f_prev = s.q0;
-            if (s.f_prev <= 0.0) {
-              s.t_hit = s.t_prev;  // starts below the surface (camera inside the relief)
-              s.state = March::kDone;
-            } else if (s.t_prev < s.t_leave) {
-              stepped(s, s.q1);
-            } else {
-              ++s.guard;
-              walk(s, s.t_leave + s.nudge);
-            }
-            break;
-          case March::kStep:
-            stepped(s, s.q1);
-            break;
-          default: {  // kRefine
-            const double fc = s.q0;
-            if (fc > 0.0) {
-              s.a = s.c;
-              s.fa = fc;
-              if (s.side == -1) s.fb *= 0.5;
-              s.side = -1;
-            } else {
-              s.b = s.c;
-              s.fb = fc;
-              if (s.side == 1) s.fa *= 0.5;
-              s.side = 1;
-            }
-            const double c = (s.fa - s.fb) != 0.0 ? s.b - s.fb * (s.b - s.a) / (s.fb - s.fa) : 0.5 * (s.a + s.b);
-            if (++s.iter < refine_iterations) {
-              s.c = c;
-              s.q0 = f(s, c);
-            } else {
-              s.t_hit = c;
-              s.state = March::kDone;
-            }
-            break;
-          }
-        }
+        cellDone(s);
         if (s.state != March::kDone) active[still++] = active[i];
       }
       n_active = still;
@@ -493,6 +583,10 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
         const double pixel_angle = pixel_angle_[pix];
         const Eigen::Vector3f* rays = &rays_s_[pix * nss];
         double sum = 0.0;
+        // The sub-samples of a pixel share the mip levels of the first one that hits the
+        // ground (their footprints differ by well under 1 %).
+        Terrain::Sampler::Lod lod;
+        bool have_lod = false;
         for (int k = 0; k < nss; ++k) {
           const Eigen::Vector3f& r = rays[k];
           if (std::isnan(r.z())) continue;  // outside the lens model: black
@@ -508,9 +602,12 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
             continue;
           }
           const double px = o.x() + t * d.x(), py = o.y() + t * d.y();
-          const double cos_inc = -d.z();
-          const double footprint = t * pixel_angle / std::sqrt(std::max(cos_inc, 1e-3));
-          const double a = sampler.albedo(px, py, footprint);
+          if (!have_lod) {
+            const double cos_inc = -d.z();
+            lod = sampler.lodFor(t * pixel_angle / std::sqrt(std::max(cos_inc, 1e-3)));
+            have_lod = true;
+          }
+          const double a = sampler.albedo(px, py, lod);
           const double irr = casters.empty() ? flat_irradiance
                                              : sc.light.ambient + sc.light.sun * std::max(0.0, to_sun.z()) *
                                                                       sunVisibility({px, py, h0});

@@ -76,24 +76,60 @@ std::shared_ptr<const Terrain::Tile> Terrain::tile(int level, std::int64_t ix, s
   const int n = options_.tile_texels;
   const int m = n + 1;  // own texels plus the neighbours' first row and column
   auto t = std::make_shared<Tile>();
-  t->albedo.resize(static_cast<std::size_t>(m) * m);
-  t->height.resize(static_cast<std::size_t>(m) * m);
+  t->albedo.resize(2 * static_cast<std::size_t>(m) * m);
+  // A flat terrain is rendered as a plane: its heights are never read.
+  if (!flat_) t->height.resize(static_cast<std::size_t>(m) * m);
   const double texel = texel0_ * std::ldexp(1.0, level);
+  // The material fills the tile with a margin of 2 texels below and 1 above in x and y (local
+  // texels -2 .. n + 1), which the coarser level's values below need.
+  constexpr int kLo = 2;
+  const int mf = n + 4;
   TileRequest req;
-  req.x0 = static_cast<double>(ix) * n * texel;
-  req.y0 = static_cast<double>(iy) * n * texel;
+  req.x0 = static_cast<double>(ix * n - kLo) * texel;
+  req.y0 = static_cast<double>(iy * n - kLo) * texel;
   req.texel_m = texel;
-  req.n = m;
-  {
-    // The material fills row by row (index j * m + i); the tile keeps columns (i * m + j).
-    std::vector<float> a_rows(static_cast<std::size_t>(m) * m), h_rows(a_rows.size());
-    material_->fillTile(req, a_rows.data(), h_rows.data());
-    for (int j = 0; j < m; ++j)
-      for (int i = 0; i < m; ++i) {
-        const std::size_t src = static_cast<std::size_t>(j) * m + i, dst = static_cast<std::size_t>(i) * m + j;
-        t->albedo[dst] = a_rows[src];
-        t->height[dst] = h_rows[src];
+  req.n = mf;
+  std::vector<float> a_rows(static_cast<std::size_t>(mf) * mf), h_rows(a_rows.size());
+  material_->fillTile(req, a_rows.data(), h_rows.data());
+  // Row by row from the material (index (j + kLo) * mf + i + kLo); the tile keeps columns
+  // (i * m + j).
+  for (int j = 0; j < m; ++j)
+    for (int i = 0; i < m; ++i) {
+      const std::size_t src = static_cast<std::size_t>(j + kLo) * mf + (i + kLo);
+      const std::size_t dst = static_cast<std::size_t>(i) * m + j;
+      t->albedo[2 * dst] = a_rows[src];
+      if (!flat_) t->height[dst] = h_rows[src];
+    }
+  // The next coarser level at this level's texel centres, for trilinear filtering with one
+  // lookup (see Tile). A coarser texel is the box average of the 2x2 texels it covers (the
+  // box filter every material's levels follow). Fine texel i (centre (ix n + i + 0.5) texel)
+  // lies at coarse texel coordinate (ix n + i) / 2 - 0.25: coarse texels c = 0 .. n / 2 + 1
+  // from ix n / 2 - 1 cover the tile, with bilinear weights 0.75 / 0.25 alternating; coarse
+  // texel c averages fine texels 2c - 2 and 2c - 1.
+  if (level + 1 < options_.levels) {
+    const int nc = n / 2 + 2;
+    std::vector<float> c_rows(static_cast<std::size_t>(nc) * nc);
+    for (int cj = 0; cj < nc; ++cj)
+      for (int ci = 0; ci < nc; ++ci) {
+        const float* f0 = a_rows.data() + static_cast<std::size_t>(2 * cj) * mf + 2 * ci;  // fine 2c - 2
+        const float* f1 = f0 + mf;
+        c_rows[static_cast<std::size_t>(cj) * nc + ci] = 0.25f * ((f0[0] + f0[1]) + (f1[0] + f1[1]));
       }
+    for (int i = 0; i < m; ++i) {
+      const int ci = i / 2 + (i % 2);
+      const float wi = i % 2 == 0 ? 0.75f : 0.25f;
+      for (int j = 0; j < m; ++j) {
+        const int cj = j / 2 + (j % 2);
+        const float wj = j % 2 == 0 ? 0.75f : 0.25f;
+        const float* r0 = c_rows.data() + static_cast<std::size_t>(cj) * nc + ci;
+        const float* r1 = r0 + nc;
+        const float top = r0[0] + wi * (r0[1] - r0[0]);
+        const float bot = r1[0] + wi * (r1[1] - r1[0]);
+        t->albedo[2 * (static_cast<std::size_t>(i) * m + j) + 1] = top + wj * (bot - top);
+      }
+    }
+  } else {
+    for (std::size_t k = 0; k < static_cast<std::size_t>(m) * m; ++k) t->albedo[2 * k + 1] = t->albedo[2 * k];
   }
   // Block maxima: a block's cells have lower corners k in [b*B, b*B + B) and read texels up
   // to b*B + B, so the maximum runs over B + 1 texels in each direction.
@@ -102,7 +138,8 @@ std::shared_ptr<const Terrain::Tile> Terrain::tile(int level, std::int64_t ix, s
   for (int bj = 0; bj < nb; ++bj)
     for (int bi = 0; bi < nb; ++bi) {
       float mx = -1e30f;
-      for (int j = bj * kBlock; j <= bj * kBlock + kBlock; ++j)
+      if (flat_) mx = static_cast<float>(flat_h_);
+      for (int j = bj * kBlock; !flat_ && j <= bj * kBlock + kBlock; ++j)
         for (int i = bi * kBlock; i <= bi * kBlock + kBlock; ++i)
           mx = std::max(mx, t->height[static_cast<std::size_t>(i) * m + j]);
       t->block_max[static_cast<std::size_t>(bj) * nb + bi] = mx;
@@ -147,9 +184,8 @@ Eigen::Vector3d Terrain::Sampler::normal(double x, double y, double scale_m) {
   // Gradient of the bilinear surface at (x, y): one cell, four texels.
   const int n = terrain_.options_.tile_texels, stride = n + 1;
   const double inv = inv_texel_[static_cast<std::size_t>(level)];
-  const double gx = x * inv - 0.5, gy = y * inv - 0.5;
-  const std::int64_t gi = floorToInt(gx), gj = floorToInt(gy);
-  const double ax = gx - static_cast<double>(gi), ay = gy - static_cast<double>(gj);
+  double ax, ay;
+  const std::int64_t gi = splitTexel(x * inv - 0.5, &ax), gj = splitTexel(y * inv - 0.5, &ay);
   const std::int64_t mask = n - 1;
   const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
   const float* c0 = t.height.data() + static_cast<std::size_t>(gi & mask) * stride + static_cast<std::size_t>(gj & mask);

@@ -4,7 +4,9 @@
 // unbounded ground, with texture filtering matched to each sample's footprint.
 //
 // Level L has texels of size finest_texel * 2^L; the material fills every level directly
-// (its values are box-filtered by contract), so no level is derived from another.
+// (its values are box-filtered by contract), so no level is derived from another; only the
+// coarser partner of a trilinear blend, stored beside each texel, is the 2x2 box average of
+// the finer level's texels (see Tile::albedo).
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -45,8 +47,16 @@ class Terrain {
   /// along the vehicle's x axis sweeps each image row across y, so consecutive samples read
   /// neighbouring floats of the same two columns instead of a new pair of rows each.
   struct Tile {
-    std::vector<float> albedo;     ///< (n + 1)^2, texel (i, j) at index i * (n + 1) + j
-    std::vector<float> height;     ///< (n + 1)^2 (m), the same layout
+    /// 2 (n + 1)^2: for texel (i, j), at index 2 (i * (n + 1) + j), its albedo, then the
+    /// next coarser level's albedo interpolated (bilinearly) at this texel's centre, with the
+    /// coarser texels taken as 2x2 box averages of this level's; so one bilinear lookup gives
+    /// both levels of a trilinear blend. (Interpolating that again between this level's
+    /// texel centres reproduces the coarser level's bilinear surface exactly where a cell
+    /// lies inside one coarse cell, and smooths its kink where a cell straddles a coarse
+    /// texel centre.) The coarsest level repeats its own value.
+    std::vector<float> albedo;
+    std::vector<float> height;     ///< (n + 1)^2 (m), texel (i, j) at index i * (n + 1) + j;
+                                   ///< empty for a flat terrain (never read)
     std::vector<float> block_max;  ///< (n / kBlock)^2: max height of the bilinear surface over
                                    ///< the cells whose lower corner lies in the block (m)
     float max_height = 0.f;        ///< max of block_max: the whole tile's bilinear surface (m)
@@ -81,11 +91,30 @@ class Terrain {
     /// Albedo averaged over a square footprint of side footprint_m centred at (x, y):
     /// trilinear filtering between the two mip levels around the footprint.
     float albedo(double x, double y, double footprint_m);
+    /// The mip level pair and blend weight albedo() uses for a footprint: samples with
+    /// (nearly) the same footprint, such as the sub-samples of one pixel, can share it.
+    struct Lod {
+      int level = 0;      ///< the finer of the two levels blended
+      float blend = 0.f;  ///< weight of level + 1, in [0, 1)
+      bool two = false;   ///< whether level + 1 is blended in at all
+    };
+    Lod lodFor(double footprint_m) const;
+    /// albedo() with the level pair given.
+    float albedo(double x, double y, const Lod& lod);
     /// Height (m) by bilinear interpolation at a level (0 = finest).
     float height(double x, double y, int level = 0);
     /// Unit surface normal (world, z up) from the height gradient of the bilinear cell
     /// around (x, y) at the level matching scale_m (m).
     Eigen::Vector3d normal(double x, double y, double scale_m);
+    /// The bilinear cell of a level holding (x, y): its corner heights (v10 is the corner
+    /// one texel along x, v01 along y) and where (x, y) lies in it (u, w in [0, 1)).
+    struct Cell {
+      double u = 0.0, w = 0.0;
+      float v00 = 0.f, v10 = 0.f, v01 = 0.f, v11 = 0.f;
+    };
+    void heightCell(int level, double x, double y, Cell* cell);
+    /// Texel size of a level (m).
+    double texel(int level) const { return texel_[static_cast<std::size_t>(level)]; }
     /// Level whose texel best matches a footprint (fractional).
     double levelFor(double footprint_m) const;
     /// Maximum height over the block of bilinear cells containing (x, y) at a level, and the
@@ -102,8 +131,10 @@ class Terrain {
     };
     const Tile& fetch(int level, std::int64_t ix, std::int64_t iy);
     const Tile& fetchSlow(int level, std::int64_t ix, std::int64_t iy);
-    /// Bilinear sample of one channel (0 albedo, 1 height) at a level.
-    float bilinear(int level, double x, double y, int channel);
+    /// Bilinear height at a level.
+    float bilinearHeight(int level, double x, double y);
+    /// Bilinear albedo at a level (v0) and, when v1 is given, of the next coarser level.
+    void bilinearAlbedo(int level, double x, double y, float* v0, float* v1);
 
     const Terrain& terrain_;
     std::vector<Slot> slots_;
@@ -148,6 +179,23 @@ inline std::int64_t floorToInt(double x) {
   return i - static_cast<std::int64_t>(x < static_cast<double>(i));
 }
 
+/// floor(g) for a texel coordinate, and the fraction g - floor(g): g is shifted by 2^31 so that
+/// truncation is the floor (one conversion each way instead of a compare and correction);
+/// exact to 2^-21 texel for |g| < 2^31 texels (thousands of km at millimetre texels).
+inline std::int64_t splitTexel(double g, double* frac) {
+  constexpr double kOffset = 2147483648.0;  // 2^31
+  const double s = g + kOffset;
+  const auto i = static_cast<std::int64_t>(s);
+  *frac = s - static_cast<double>(i);
+  return i - (std::int64_t{1} << 31);
+}
+
+/// floor(g) by the same shift as splitTexel (and so the same cell).
+inline std::int64_t floorTexel(double g) {
+  constexpr double kOffset = 2147483648.0;  // 2^31
+  return static_cast<std::int64_t>(g + kOffset) - (std::int64_t{1} << 31);
+}
+
 inline const Terrain::Tile& Terrain::Sampler::fetch(int level, std::int64_t ix, std::int64_t iy) {
   const Last& l = last_[static_cast<std::size_t>(level)];
   if (l.tile && l.ix == ix && l.iy == iy) return *l.tile;
@@ -172,31 +220,54 @@ inline double Terrain::Sampler::levelFor(double footprint_m) const {
   return std::min(l, max_level_);
 }
 
-inline float Terrain::Sampler::bilinear(int level, double x, double y, int channel) {
+inline float Terrain::Sampler::bilinearHeight(int level, double x, double y) {
   const int n = terrain_.options_.tile_texels;
   const int stride = n + 1;
   const double inv = inv_texel_[static_cast<std::size_t>(level)];
   // Texel centres at (i + 0.5) * texel: continuous texel coordinate minus 0.5.
-  const double gx = x * inv - 0.5, gy = y * inv - 0.5;
-  const std::int64_t gi = floorToInt(gx), gj = floorToInt(gy);
-  const float ax = static_cast<float>(gx - static_cast<double>(gi));
-  const float ay = static_cast<float>(gy - static_cast<double>(gj));
+  double fx, fy;
+  const std::int64_t gi = splitTexel(x * inv - 0.5, &fx), gj = splitTexel(y * inv - 0.5, &fy);
+  const float ax = static_cast<float>(fx), ay = static_cast<float>(fy);
   const std::int64_t mask = n - 1;
   // Arithmetic shift: floor division by the tile size, also for negative coordinates.
   const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
-  const float* d = channel == 0 ? t.albedo.data() : t.height.data();
-  const float* c0 = d + static_cast<std::size_t>(gi & mask) * stride + static_cast<std::size_t>(gj & mask);
+  const float* c0 = t.height.data() + static_cast<std::size_t>(gi & mask) * stride + static_cast<std::size_t>(gj & mask);
   const float v00 = c0[0], v10 = c0[stride], v01 = c0[1], v11 = c0[stride + 1];
   const float top = v00 + ax * (v10 - v00);
   const float bot = v01 + ax * (v11 - v01);
   return top + ay * (bot - top);
 }
 
+inline void Terrain::Sampler::bilinearAlbedo(int level, double x, double y, float* v0, float* v1) {
+  const int n = terrain_.options_.tile_texels;
+  const int stride = 2 * (n + 1);  // pairs
+  const double inv = inv_texel_[static_cast<std::size_t>(level)];
+  double fx, fy;
+  const std::int64_t gi = splitTexel(x * inv - 0.5, &fx), gj = splitTexel(y * inv - 0.5, &fy);
+  const float ax = static_cast<float>(fx), ay = static_cast<float>(fy);
+  const std::int64_t mask = n - 1;
+  const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
+  const float* c0 = t.albedo.data() + static_cast<std::size_t>(gi & mask) * stride +
+                    2 * static_cast<std::size_t>(gj & mask);
+  {
+    const float a00 = c0[0], a10 = c0[stride], a01 = c0[2], a11 = c0[stride + 2];
+    const float top = a00 + ax * (a10 - a00);
+    const float bot = a01 + ax * (a11 - a01);
+    *v0 = top + ay * (bot - top);
+  }
+  if (v1) {
+    const float b00 = c0[1], b10 = c0[stride + 1], b01 = c0[3], b11 = c0[stride + 3];
+    const float top = b00 + ax * (b10 - b00);
+    const float bot = b01 + ax * (b11 - b01);
+    *v1 = top + ay * (bot - top);
+  }
+}
+
 inline float Terrain::Sampler::blockMax(int level, double x, double y, double* x0, double* y0,
                                         double* x1, double* y1) {
   const int n = terrain_.options_.tile_texels;
   const double inv = inv_texel_[static_cast<std::size_t>(level)];
-  const std::int64_t gi = floorToInt(x * inv - 0.5), gj = floorToInt(y * inv - 0.5);
+  const std::int64_t gi = floorTexel(x * inv - 0.5), gj = floorTexel(y * inv - 0.5);
   const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
   const std::int64_t mask = n - 1;
   const int bi = static_cast<int>((gi & mask) / kBlock), bj = static_cast<int>((gj & mask) / kBlock);
@@ -214,7 +285,7 @@ inline float Terrain::Sampler::tileMax(int level, double x, double y, double* x0
                                        double* x1, double* y1) {
   const int n = terrain_.options_.tile_texels;
   const double inv = inv_texel_[static_cast<std::size_t>(level)];
-  const std::int64_t gi = floorToInt(x * inv - 0.5), gj = floorToInt(y * inv - 0.5);
+  const std::int64_t gi = floorTexel(x * inv - 0.5), gj = floorTexel(y * inv - 0.5);
   const std::int64_t ti = gi >> shift_, tj = gj >> shift_;
   const Tile& t = fetch(level, ti, tj);
   const double texel = texel_[static_cast<std::size_t>(level)];
@@ -225,19 +296,50 @@ inline float Terrain::Sampler::tileMax(int level, double x, double y, double* x0
   return t.max_height;
 }
 
+inline void Terrain::Sampler::heightCell(int level, double x, double y, Cell* cell) {
+  const double inv = inv_texel_[static_cast<std::size_t>(level)];
+  const std::int64_t gi = splitTexel(x * inv - 0.5, &cell->u), gj = splitTexel(y * inv - 0.5, &cell->w);
+  if (terrain_.flat_) {
+    cell->v00 = cell->v10 = cell->v01 = cell->v11 = static_cast<float>(terrain_.flat_h_);
+    return;
+  }
+  const int n = terrain_.options_.tile_texels;
+  const int stride = n + 1;
+  const std::int64_t mask = n - 1;
+  const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
+  const float* c0 = t.height.data() + static_cast<std::size_t>(gi & mask) * stride + static_cast<std::size_t>(gj & mask);
+  cell->v00 = c0[0];
+  cell->v10 = c0[stride];
+  cell->v01 = c0[1];
+  cell->v11 = c0[stride + 1];
+}
+
 inline float Terrain::Sampler::height(double x, double y, int level) {
   if (terrain_.flat_) return static_cast<float>(terrain_.flat_h_);
-  return bilinear(level, x, y, 1);
+  return bilinearHeight(level, x, y);
+}
+
+inline Terrain::Sampler::Lod Terrain::Sampler::lodFor(double footprint_m) const {
+  const double l = levelFor(footprint_m);
+  Lod lod;
+  lod.level = static_cast<int>(l);
+  lod.blend = static_cast<float>(l - lod.level);
+  lod.two = !(lod.blend < 1e-3f || lod.level + 1 >= terrain_.options_.levels);
+  return lod;
+}
+
+inline float Terrain::Sampler::albedo(double x, double y, const Lod& lod) {
+  float v0, v1;
+  if (!lod.two) {
+    bilinearAlbedo(lod.level, x, y, &v0, nullptr);
+    return v0;
+  }
+  bilinearAlbedo(lod.level, x, y, &v0, &v1);
+  return v0 + lod.blend * (v1 - v0);
 }
 
 inline float Terrain::Sampler::albedo(double x, double y, double footprint_m) {
-  const double l = levelFor(footprint_m);
-  const int l0 = static_cast<int>(l);
-  const float a = static_cast<float>(l - l0);
-  const float v0 = bilinear(l0, x, y, 0);
-  if (a < 1e-3f || l0 + 1 >= terrain_.options_.levels) return v0;
-  const float v1 = bilinear(l0 + 1, x, y, 0);
-  return v0 + a * (v1 - v0);
+  return albedo(x, y, lodFor(footprint_m));
 }
 
 }  // namespace agrivo::sim
