@@ -6,15 +6,27 @@
 //   build/bin/eval_mono_ground                      # all seven acceptance scenarios
 //   build/bin/eval_mono_ground mono-spin-180 --threads 2 --max-frames 200
 //   build/bin/eval_mono_ground --default-only --config my_options.yaml --verbose
+//   build/bin/eval_mono_ground mono-aisle-3m --cache /tmp/frames   # render once, then reuse
+//   build/bin/eval_mono_ground mono-straight-concrete-1.52m --seed 7   # another texture/noise draw
+//   build/bin/eval_mono_ground my_scenario.yaml       # a scenario file (docs/simulator.md)
+//
+// --seed N replaces the scenario's seed (texture, noise, path perturbations): the spread over
+// seeds shows how much of a figure is chance.
+// --cache DIR keeps each scenario's rendered frames in DIR/<scenario>[-s<seed>][-<max frames>].frames
+// (raw 8-bit images with their stamps and true poses) and reads them back on later runs instead
+// of rendering: for tuning only (a changed renderer needs a fresh cache).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "agrivo/geometry/angles.h"
 #include "agrivo/io/mono_ground_config.h"
+#include "agrivo/io/scenario_io.h"
 #include "agrivo/odometry/mono_ground.h"
 #include "agrivo/sim/scenario.h"
 #include "agrivo/sim/sequence_sim.h"
@@ -71,6 +83,58 @@ class Sink : public sim::FrameSink {
   bool have_ = false;
 };
 
+/// Sink that stores the frames to a file (for --cache).
+class CacheWriter : public sim::FrameSink {
+ public:
+  explicit CacheWriter(const std::string& path, sim::FrameSink* next) : out_(path, std::ios::binary), next_(next) {}
+  bool ok() const { return static_cast<bool>(out_); }
+  void consume(const sim::SimFrame& f) override {
+    const cv::Mat& img = f.images[0];
+    const std::uint64_t idx = f.index;
+    const std::int64_t t = f.t_ns;
+    const std::int32_t w = img.cols, h = img.rows;
+    const Eigen::Matrix<double, 4, 4> T = f.T_w_b.matrix();
+    out_.write(reinterpret_cast<const char*>(&idx), sizeof idx);
+    out_.write(reinterpret_cast<const char*>(&t), sizeof t);
+    out_.write(reinterpret_cast<const char*>(T.data()), sizeof(double) * 16);
+    out_.write(reinterpret_cast<const char*>(&w), sizeof w);
+    out_.write(reinterpret_cast<const char*>(&h), sizeof h);
+    for (int r = 0; r < h; ++r) out_.write(reinterpret_cast<const char*>(img.ptr(r)), w);
+    next_->consume(f);
+  }
+
+ private:
+  std::ofstream out_;
+  sim::FrameSink* next_;
+};
+
+/// Replays a cache file into a sink; false when there is none (throws on a damaged one).
+bool replayCache(const std::string& path, sim::FrameSink* sink) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  sim::SimFrame f;
+  while (true) {
+    std::uint64_t idx = 0;
+    std::int64_t t = 0;
+    std::int32_t w = 0, h = 0;
+    Eigen::Matrix<double, 4, 4> T;
+    if (!in.read(reinterpret_cast<char*>(&idx), sizeof idx)) break;
+    in.read(reinterpret_cast<char*>(&t), sizeof t);
+    in.read(reinterpret_cast<char*>(T.data()), sizeof(double) * 16);
+    in.read(reinterpret_cast<char*>(&w), sizeof w);
+    in.read(reinterpret_cast<char*>(&h), sizeof h);
+    if (!in || w <= 0 || h <= 0) throw std::runtime_error("damaged frame cache " + path);
+    f.index = idx;
+    f.t_ns = t;
+    f.T_w_b = SE3d(Eigen::Matrix3d(T.topLeftCorner<3, 3>()), Eigen::Vector3d(T.topRightCorner<3, 1>()));
+    f.images.assign(1, cv::Mat(h, w, CV_8UC1));
+    in.read(reinterpret_cast<char*>(f.images[0].data), static_cast<std::streamsize>(w) * h);
+    if (!in) throw std::runtime_error("damaged frame cache " + path);
+    sink->consume(f);
+  }
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -80,6 +144,8 @@ int main(int argc, char** argv) {
   bool verbose = false;
   bool only_default = false;
   std::string config;
+  std::string cache;
+  long long seed = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
@@ -87,6 +153,8 @@ int main(int argc, char** argv) {
     else if (a == "--verbose") verbose = true;
     else if (a == "--config" && i + 1 < argc) config = argv[++i];
     else if (a == "--default-only") only_default = true;
+    else if (a == "--cache" && i + 1 < argc) cache = argv[++i];
+    else if (a == "--seed" && i + 1 < argc) seed = std::atoll(argv[++i]);
     else names.push_back(a);
   }
   if (names.empty())
@@ -96,8 +164,9 @@ int main(int argc, char** argv) {
   std::printf("%-30s %-8s %9s %9s %10s %8s %6s %5s %8s %8s\n", "scenario", "preset", "path_m",
               "end_mm", "end_%path", "head_deg", "lost", "kf", "ms/frame", "max_ms");
   for (const std::string& name : names) {
-    sim::Scenario sc = sim::namedScenario(name);
+    sim::Scenario sc = loadScenario(name);  // a catalogue name or a scenario YAML file
     if (max_frames > 0) sc.max_frames = max_frames;
+    if (seed >= 0) sc.seed = static_cast<decltype(sc.seed)>(seed);
     const sim::SequenceSimulator simu(sc);
     const auto cal = simu.writtenCalibrations().at(0);
     std::vector<Run> runs;
@@ -110,7 +179,22 @@ int main(int argc, char** argv) {
     Sink sink;
     sink.runs = &runs;
     sink.verbose = verbose;
-    simu.run(sink, threads);
+    if (cache.empty()) {
+      simu.run(sink, threads);
+    } else {
+      const std::string file =
+          cache + "/" + sc.name + (seed >= 0 ? "-s" + std::to_string(seed) : "") +
+          (max_frames > 0 ? "-" + std::to_string(max_frames) : "") + ".frames";
+      if (!replayCache(file, &sink)) {
+        CacheWriter writer(file + ".tmp", &sink);
+        if (!writer.ok()) {
+          std::fprintf(stderr, "cannot write %s\n", file.c_str());
+          return 1;
+        }
+        simu.run(writer, threads);
+        std::rename((file + ".tmp").c_str(), file.c_str());
+      }
+    }
     for (std::size_t k = 0; k < runs.size(); ++k) {
       const Run& r = runs[k];
       const double end = (r.last.translation() - sink.gt_last.translation()).norm();

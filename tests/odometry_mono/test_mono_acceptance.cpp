@@ -47,17 +47,18 @@ void check(const Limit& l) {
 TEST(MonoAcceptance, StraightTape305) { check({"mono-straight-tape-3.05m", 0.3, -1}); }
 TEST(MonoAcceptance, Spin180) { check({"mono-spin-180", -1, 0.3}); }
 TEST(MonoAcceptance, Square15) { check({"mono-square-1.5m", 0.2, 0.2}); }
+// Smooth concrete: the bird's-eye registration (float samples of the anti-aliased image);
+// last measured 0.035 % (0.03-0.18 % over scenario seeds 1-4).
+TEST(MonoAcceptance, StraightConcrete152) { check({"mono-straight-concrete-1.52m", 0.3, -1}); }
+// The greenhouse aisle with the vehicle's shadow: noise-weighted LO-RANSAC that prefers the
+// lowest plane; last measured 0.039 % (0.02-0.20 % over scenario seeds 1-4).
+TEST(MonoAcceptance, Aisle3m) { check({"mono-aisle-3m", 0.5, -1}); }
 
 // Sand and gravel render with relief at ~1.2-1.6 s per frame on one core (170-230 s for the
 // 139 frames), beyond the suite's time budget: run them with --gtest_also_run_disabled_tests
-// or bench/eval_mono_ground (last measured: sand 0.105 %, gravel 0.118 %).
+// or bench/eval_mono_ground (last measured: sand 0.120 %, gravel 0.115 %).
 TEST(MonoAcceptance, DISABLED_StraightSand152) { check({"mono-straight-sand-1.52m", 0.3, -1}); }
 TEST(MonoAcceptance, DISABLED_StraightGravel152) { check({"mono-straight-gravel-1.52m", 0.3, -1}); }
-// NOT MET YET (the limits kept as they are; see docs/odometry_mono.md): smooth
-// concrete ends at ~0.42 % (bird's-eye registration limited by the weak texture) and the
-// greenhouse aisle at ~0.8 % (bench faces bias the fit).
-TEST(MonoAcceptance, DISABLED_StraightConcrete152) { check({"mono-straight-concrete-1.52m", 0.3, -1}); }
-TEST(MonoAcceptance, DISABLED_Aisle3m) { check({"mono-aisle-3m", 0.5, -1}); }
 
 }  // namespace
 }  // namespace agrivo

@@ -4,12 +4,16 @@
 //
 // A rectangle of the ground in the vehicle frame (x from the nearest visible ground forward,
 // y centred) is sampled on a grid of `resolution` metres through the flat-ground camera model
-// (precomputed pixel maps: one bilinear remap per frame) and high-pass filtered (minus a
-// box mean of highpass_m), which removes vignetting, exposure and soft shading. The current view is
-// aligned to the keyframe's by Gauss-Newton on the SE(2) pose T_kf_cur:
+// (precomputed pixel maps: one bilinear remap per frame, in floating point, of the image
+// low-passed against aliasing) and high-pass filtered (minus a box mean of highpass_m), which
+// removes vignetting, exposure and soft shading. The current view is aligned to the keyframe's
+// by Gauss-Newton on the SE(2) pose T_kf_cur:
 //   r(g) = B_cur(T_kf_cur^-1 g) - B_kf(g)  for the keyframe grid points g,
-// with the current view's gradients, Huber weights (threshold 2 sigma of the residuals) and
-// T <- T exp(delta).
+// with Huber weights (threshold 2 sigma of the residuals) and T <- T exp(delta). The Jacobians
+// use the keyframe's gradients rotated into the current view (exact at the solution; the
+// residual is exact, so the minimum is that of the current view's own gradients): one bilinear
+// sample per point and iteration. Only the samples with the strongest gradients may be kept
+// (keep_fraction).
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
@@ -39,7 +43,8 @@ class BevRegistration {
  public:
   /// Sets up the grid and the pixel maps for a camera (the image size of `cam`).
   void configure(const Camera& cam, const SE3d& T_BS, double length_m, double width_m,
-                 double resolution_m, double max_range_m, double highpass_m);
+                 double resolution_m, double max_range_m, double highpass_m,
+                 double keep_fraction = 1.0, double prefilter_sigma_px = 1.0);
   bool configured() const { return rows_ > 0; }
   /// Makes img the keyframe. False when the grid is not visible or the ground has no texture.
   bool setKeyframe(const ImageViewU8& img);
@@ -51,11 +56,15 @@ class BevRegistration {
 
   int rows_ = 0, cols_ = 0;
   double res_ = 0.01, x_max_ = 0.0, y_max_ = 0.0;
-  cv::Mat mapx_, mapy_;  ///< CV_32F image pixel of each grid point
+  cv::Mat mapx_, mapy_;  ///< CV_32F image pixel of each grid point (relative to src_roi_)
   cv::Mat valid_;        ///< CV_8U grid point visible
-  cv::Mat cur_, gr_, gc_;
+  cv::Mat cur_;
   std::vector<Eigen::Vector2d> kf_g_;  ///< ground points of the keyframe samples
   std::vector<float> kf_v_;            ///< their high-passed values
+  std::vector<Eigen::Vector2d> kf_d_;  ///< their gradients on the ground (grey levels / m)
+  double keep_fraction_ = 1.0;         ///< fraction of the samples kept (strongest gradients)
+  double prefilter_sigma_ = 1.0;       ///< Gaussian low-pass of the image before sampling (px)
+  cv::Rect src_roi_;                   ///< image rectangle that the maps sample
   double kf_sigma_ = 0.0;
   int box_ = 15;  ///< high-pass box side (grid pixels, odd)
 };

@@ -85,6 +85,14 @@ bool MonoGroundOptions::isValid(std::string* why) const {
     return bad("ransac_threshold_px must be positive");
   if (!(inlier_threshold_px > 0.0) || !finite(inlier_threshold_px))
     return bad("inlier_threshold_px must be positive");
+  if (!(ransac_threshold_sigma > 0.0) || !finite(ransac_threshold_sigma))
+    return bad("ransac_threshold_sigma must be positive");
+  if (!(inlier_threshold_sigma > 0.0) || !finite(inlier_threshold_sigma))
+    return bad("inlier_threshold_sigma must be positive");
+  if (!(tracking_noise_floor_px > 0.0) || !finite(tracking_noise_floor_px))
+    return bad("tracking_noise_floor_px must be positive");
+  if (!(below_plane_margin_m >= 0.0) || !finite(below_plane_margin_m))
+    return bad("below_plane_margin_m must be >= 0");
   if (fit_iterations < 1 || fit_iterations > 100) return bad("fit_iterations must be in [1, 100]");
   if (!(attitude_prior_rad > 0.0) || !finite(attitude_prior_rad))
     return bad("attitude_prior_rad must be positive");
@@ -97,6 +105,10 @@ bool MonoGroundOptions::isValid(std::string* why) const {
     return bad("bev_width_m must be 20 to 1000 bird's-eye pixels");
   if (!(bev_highpass_m >= 3 * bev_resolution_m) || !finite(bev_highpass_m))
     return bad("bev_highpass_m must be at least 3 bird's-eye pixels");
+  if (!(bev_prefilter_sigma_px >= 0.0 && bev_prefilter_sigma_px <= 10.0))
+    return bad("bev_prefilter_sigma_px must be in [0, 10]");
+  if (!(bev_keep_fraction > 0.0 && bev_keep_fraction <= 1.0))
+    return bad("bev_keep_fraction must be in (0, 1]");
   if (bev_iterations < 1 || bev_iterations > 100) return bad("bev_iterations must be in [1, 100]");
   if (!(bev_keyframe_distance_m > 0.0) || !finite(bev_keyframe_distance_m))
     return bad("bev_keyframe_distance_m must be positive");
@@ -276,7 +288,8 @@ struct MonoGroundOdometer::Impl {
       }
     }
     if (opt.bev_enabled) bev.configure(cam, T_BS, opt.bev_length_m, opt.bev_width_m, opt.bev_resolution_m,
-                                       opt.max_ground_range_m, opt.bev_highpass_m);
+                                       opt.max_ground_range_m, opt.bev_highpass_m, opt.bev_keep_fraction,
+                                       opt.bev_prefilter_sigma_px);
     initialised = false;
   }
 
@@ -725,6 +738,8 @@ struct MonoGroundOdometer::Impl {
     // Track every live feature through the predicted local warp.
     std::vector<int> idx;
     std::vector<Eigen::Vector2d> uv_meas;
+    std::vector<Eigen::Matrix2d> warp_meas;  // A of each track
+    std::vector<double> rms_meas;            // its RMS grey residual
     int rejected = 0;
     const int h = opt.patch_px / 2;
     for (std::size_t i = 0; i < kf.size(); ++i) {
@@ -754,6 +769,8 @@ struct MonoGroundOdometer::Impl {
       }
       idx.push_back(static_cast<int>(i));
       uv_meas.push_back(c);
+      warp_meas.push_back(A);
+      rms_meas.push_back(*res);
     }
     r.features_tracked = static_cast<int>(idx.size());
     const int n = static_cast<int>(idx.size());
@@ -768,7 +785,18 @@ struct MonoGroundOdometer::Impl {
     const SE3d T_GS_cur = attitudeMount(T_BS, roll, pitch);
     std::vector<Eigen::Vector2d> a, b;
     std::vector<double> m_per_px;
+    std::vector<Eigen::Matrix2d> info_px, info_g;  // expected tracking error: inverse covariances
+    std::vector<Eigen::Matrix2d> cov_g;            // ... and the ground error's covariance
     std::vector<int> ok;  // indices into idx
+    const bool weighted = opt.noise_weighted_fit;
+    double noise2 = 0.25;  // image noise s^2 (grey levels^2): median squared track residual
+    if (weighted) {
+      std::vector<double> r2(rms_meas.size());
+      for (std::size_t k = 0; k < r2.size(); ++k) r2[k] = rms_meas[k] * rms_meas[k];
+      std::nth_element(r2.begin(), r2.begin() + static_cast<std::ptrdiff_t>(r2.size() / 2), r2.end());
+      noise2 = std::max(noise2, r2[r2.size() / 2]);
+    }
+    const double floor2 = opt.tracking_noise_floor_px * opt.tracking_noise_floor_px;
     for (int k = 0; k < n; ++k) {
       const auto g = ground(uv_meas[static_cast<std::size_t>(k)], T_GS_cur);
       if (!g) continue;
@@ -776,14 +804,179 @@ struct MonoGroundOdometer::Impl {
       a.push_back(f.g_kf);
       b.push_back(*g);
       m_per_px.push_back(std::max(f.dG_duv.col(0).norm(), f.dG_duv.col(1).norm()));
+      if (weighted) {
+        // Covariance of the tracked position in the current image, and of the ground error in
+        // the keyframe's ground frame (through keyframe pixels: A^-1, then dG/duv).
+        const Eigen::Matrix2d& A = warp_meas[static_cast<std::size_t>(k)];
+        const Eigen::Matrix2d Sc = noise2 * A * f.tmpl.H_inv * A.transpose() + floor2 * Eigen::Matrix2d::Identity();
+        const Eigen::Matrix2d Ai = A.inverse();
+        const Eigen::Matrix2d G = f.dG_duv * Ai;
+        const Eigen::Matrix2d Sg = G * Sc * G.transpose();
+        info_px.push_back(Sc.inverse());
+        info_g.push_back(Sg.inverse());
+        cov_g.push_back(Sg);
+      }
       ok.push_back(k);
     }
     const int m = static_cast<int>(a.size());
+    if (m < opt.min_inliers) {
+      r.status = TrackingStatus::kLost;
+      r.message = "too few tracks on the ground (" + std::to_string(m) + ")";
+      r.features_rejected = rejected + (n - m);
+      return;
+    }
+    std::vector<Eigen::Vector2d> zm(static_cast<std::size_t>(m));
+    for (int k = 0; k < m; ++k)
+      zm[static_cast<std::size_t>(k)] = uv_meas[static_cast<std::size_t>(ok[static_cast<std::size_t>(k)])];
+
+    // Robust Gauss-Newton on pixels: x, y, theta of T_kf_cur and roll, pitch of the camera,
+    // from an inlier set; the first pass keeps that set, the later ones re-classify: weighted,
+    // with the RANSAC threshold halved pass by pass down to the final one (Mahalanobis
+    // distances, inliers within thr, Huber beyond thr / 2); otherwise with the final pixel
+    // threshold (inliers within 2 thr, Huber beyond thr).
+    const int np = opt.estimate_attitude ? 5 : 3;
+    const double prior_w = 1.0 / (opt.attitude_prior_rad * opt.attitude_prior_rad);
+    struct Fit {
+      Eigen::Matrix<double, 5, 1> xi;
+      std::vector<char> is_in;
+      Eigen::Matrix<double, 5, 5> H = Eigen::Matrix<double, 5, 5>::Identity();
+      double rms = 0.0;
+      int n_in = 0;
+    };
+    double ransac_sigma = opt.ransac_threshold_sigma;  // doubled when RANSAC finds too few
+    const auto refine = [&](Fit& F, int iterations, bool first_pass) {
+      for (int it = 0; it < iterations; ++it) {
+        const auto poseOf = [&](const Eigen::Matrix<double, 5, 1>& x) {
+          return cameraInKf(SE2d(x(0), x(1), x(2)), x(3), x(4)).inverse();
+        };
+        const SE3d T0s = poseOf(F.xi);
+        SE3d Td[5];
+        const double eps[5] = {1e-5, 1e-5, 1e-6, 1e-6, 1e-6};
+        for (int p = 0; p < np; ++p) {
+          Eigen::Matrix<double, 5, 1> x = F.xi;
+          x(p) += eps[p];
+          Td[p] = poseOf(x);
+        }
+        Eigen::Matrix<double, 5, 5> H = Eigen::Matrix<double, 5, 5>::Zero();
+        Eigen::Matrix<double, 5, 1> g = Eigen::Matrix<double, 5, 1>::Zero();
+        double sse = 0.0;
+        int n_in = 0;
+        const bool keep_set = first_pass && it == 0;
+        // Weighted: from the RANSAC threshold down to the final one, halving each pass.
+        const double thr =
+            weighted ? (first_pass ? std::max(opt.inlier_threshold_sigma, std::ldexp(ransac_sigma, -it))
+                                   : opt.inlier_threshold_sigma)
+                     : (keep_set ? opt.ransac_threshold_px : opt.inlier_threshold_px);
+        const double cut = weighted ? thr : 2.0 * thr;
+        const double hub = weighted ? 0.5 * thr : thr;
+        for (int k = 0; k < m; ++k) {
+          const std::size_t kk = static_cast<std::size_t>(k);
+          const Eigen::Vector3d P(a[kk].x(), a[kk].y(), 0.0);
+          const Eigen::Vector3d pc = T0s * P;
+          Eigen::Vector2d uv;
+          Eigen::Matrix<double, 2, 3> Jp;
+          if (!cam.project(pc, &uv, &Jp)) {
+            F.is_in[kk] = 0;
+            continue;
+          }
+          const Eigen::Vector2d e = uv - zm[kk];
+          const double en = e.norm();
+          const Eigen::Matrix2d Wk = weighted ? info_px[kk] : Eigen::Matrix2d::Identity();
+          const double dn = weighted ? std::sqrt(e.dot(Wk * e)) : en;
+          if (!keep_set) F.is_in[kk] = dn < cut ? 1 : 0;
+          if (!F.is_in[kk]) continue;
+          Eigen::Matrix<double, 2, 5> J = Eigen::Matrix<double, 2, 5>::Zero();
+          for (int p = 0; p < np; ++p) J.col(p) = Jp * ((Td[p] * P - pc) / eps[p]);
+          const double w = dn <= hub ? 1.0 : hub / dn;  // Huber
+          H += w * J.transpose() * Wk * J;
+          g += w * J.transpose() * Wk * e;
+          sse += en * en;
+          ++n_in;
+        }
+        F.n_in = n_in;
+        if (n_in < opt.min_inliers) break;
+        F.rms = std::sqrt(sse / n_in);
+        if (np == 5) {
+          H(3, 3) += prior_w;
+          H(4, 4) += prior_w;
+          g(3) += prior_w * F.xi(3);
+          g(4) += prior_w * F.xi(4);
+        } else {
+          for (int p = 3; p < 5; ++p) H(p, p) = 1.0;
+        }
+        F.H = H;
+        const Eigen::Matrix<double, 5, 1> dx = H.ldlt().solve(-g);
+        if (!dx.allFinite()) break;
+        F.xi += dx;
+        // Converged (1 um, 0.1 urad) once the threshold is the final one.
+        if (dx.head<2>().norm() < 1e-6 && std::abs(dx(2)) < 1e-7 && (!weighted || cut <= opt.inlier_threshold_sigma))
+          break;
+      }
+    };
+    const auto startFit = [&](const std::vector<int>& set, const std::optional<SE2d>& T) {
+      Fit F;
+      auto T0 = fitSE2(a, b, set);
+      if (!T0) T0 = T ? *T : T_kf_pred;
+      F.xi << T0->x(), T0->y(), T0->theta(), roll, pitch;
+      F.is_in.assign(static_cast<std::size_t>(m), 0);
+      for (int k : set) F.is_in[static_cast<std::size_t>(k)] = 1;
+      return F;
+    };
+
+    // RANSAC on the ground: a = keyframe ground point, b = current ground point. Weighted
+    // (noise_weighted_fit): locally optimised RANSAC - every new best consensus of the two-point
+    // SE(2) model is refined with the full model (attitude included, which the two-point model
+    // lacks: vibration) and scored by its inliers under the final threshold minus the points
+    // below its plane; the best refined fit wins. Otherwise the largest consensus is refined
+    // once.
+    //
+    // The ground is the lowest surface in view: a point above it (bench, plant) seen through
+    // the flat-ground model appears to move against the camera's displacement dc, by
+    // (s - 1) dc with s = h / (h - z) > 1; a point below a hypothesis' plane moves with dc.
+    // A consensus set on an elevated plane (e.g. a band of a bench face) therefore leaves the
+    // true ground points below it. Points significantly below (beyond below_plane_margin_m and
+    // inlier_threshold_sigma standard deviations) count against a hypothesis.
+    const Eigen::Vector2d cam_g = T_BS.translation().head<2>();
+    const double eta_min = opt.below_plane_margin_m / std::max(1e-3, T_BS.translation().z());
+    const bool check_below = weighted && opt.prefer_lowest_plane;
+    const auto countBelow = [&](const SE2d& T, const std::vector<char>* skip) {
+      if (!check_below) return 0;
+      const Eigen::Matrix2d R = T.rotation();
+      const Eigen::Vector2d t = T.translation();
+      const Eigen::Vector2d dc = R * cam_g + t - cam_g;
+      const double dc2 = dc.squaredNorm();
+      if (!(dc2 > 0.0)) return 0;
+      const double k2 = opt.inlier_threshold_sigma * opt.inlier_threshold_sigma;
+      int below = 0;
+      for (int k = 0; k < m; ++k) {
+        const std::size_t kk = static_cast<std::size_t>(k);
+        if (skip && (*skip)[kk]) continue;
+        const double d = (R * b[kk] + t - a[kk]).dot(dc);  // (1 - s) |dc|^2
+        if (d > eta_min * dc2 && d * d > k2 * dc.dot(cov_g[kk] * dc)) ++below;
+      }
+      return below;
+    };
+
+    // Weighted: when no hypothesis reaches min_inliers (a model error beyond the RANSAC
+    // threshold, e.g. strong vibration), RANSAC runs again with the threshold doubled, twice
+    // at most.
     std::vector<int> inl;
-    {
+    std::optional<Fit> best;
+    for (int attempt = 0; attempt < (weighted ? 3 : 1); ++attempt) {
+      if (attempt > 0) {
+        if (best && best->n_in >= opt.min_inliers) break;
+        ransac_sigma *= 2.0;
+        inl.clear();
+        best.reset();
+      }
+      int best_score = std::numeric_limits<int>::min();
+      int best_loose = std::numeric_limits<int>::min();
+      int lo_iterations = 2;  // enough passes to reach the final threshold, and one more
+      while (std::ldexp(ransac_sigma, -(lo_iterations - 1)) > opt.inlier_threshold_sigma) ++lo_iterations;
       std::minstd_rand rng(12345u + static_cast<unsigned>(frame_index));
       std::uniform_int_distribution<int> pick(0, m - 1);
       std::vector<int> cur;
+      const double thr2 = ransac_sigma * ransac_sigma;
       // The prediction itself is the first hypothesis.
       for (int it = 0; it <= opt.ransac_iterations; ++it) {
         std::optional<SE2d> T;
@@ -797,11 +990,32 @@ struct MonoGroundOdometer::Impl {
         }
         if (!T) continue;
         cur.clear();
+        const Eigen::Matrix2d RT = T->rotation();
+        const Eigen::Vector2d tT = T->translation();
         for (int k = 0; k < m; ++k) {
-          const double e = ((*T) * b[static_cast<std::size_t>(k)] - a[static_cast<std::size_t>(k)]).norm();
-          if (e < opt.ransac_threshold_px * m_per_px[static_cast<std::size_t>(k)]) cur.push_back(k);
+          const std::size_t kk = static_cast<std::size_t>(k);
+          const Eigen::Vector2d eg = RT * b[kk] + tT - a[kk];
+          if (weighted ? eg.dot(info_g[kk] * eg) < thr2
+                       : eg.norm() < opt.ransac_threshold_px * m_per_px[kk])
+            cur.push_back(k);
         }
+        if (!weighted) {
+          if (cur.size() > inl.size()) inl = cur;
+          continue;
+        }
+        const int loose = static_cast<int>(cur.size()) - countBelow(*T, nullptr);
+        if (loose <= best_loose) continue;
+        best_loose = loose;
         if (cur.size() > inl.size()) inl = cur;
+        if (static_cast<int>(cur.size()) >= opt.min_inliers) {
+          Fit F = startFit(cur, T);
+          refine(F, lo_iterations, true);
+          const int score = F.n_in - countBelow(SE2d(F.xi(0), F.xi(1), F.xi(2)), &F.is_in);
+          if (!best || score > best_score) {
+            best = std::move(F);
+            best_score = score;
+          }
+        }
       }
     }
     if (static_cast<int>(inl.size()) < opt.min_inliers) {
@@ -810,80 +1024,12 @@ struct MonoGroundOdometer::Impl {
       r.features_rejected = rejected + (n - static_cast<int>(inl.size()));
       return;
     }
-    auto T0 = fitSE2(a, b, inl);
-    if (!T0) T0 = T_kf_pred;
-
-    // Robust Gauss-Newton on pixels: x, y, theta of T_kf_cur and roll, pitch of the camera.
-    const int np = opt.estimate_attitude ? 5 : 3;
-    Eigen::Matrix<double, 5, 1> xi;
-    xi << T0->x(), T0->y(), T0->theta(), roll, pitch;
-    std::vector<Eigen::Vector2d> ga(static_cast<std::size_t>(m));
-    std::vector<Eigen::Vector2d> zm(static_cast<std::size_t>(m));
-    for (int k = 0; k < m; ++k) {
-      ga[static_cast<std::size_t>(k)] = a[static_cast<std::size_t>(k)];
-      zm[static_cast<std::size_t>(k)] = uv_meas[static_cast<std::size_t>(ok[static_cast<std::size_t>(k)])];
-    }
-    std::vector<char> is_in(static_cast<std::size_t>(m), 0);
-    for (int k : inl) is_in[static_cast<std::size_t>(k)] = 1;
-    Eigen::Matrix<double, 5, 5> H_last = Eigen::Matrix<double, 5, 5>::Identity();
-    double rms = 0.0;
-    int n_in = 0;
-    const double prior_w = 1.0 / (opt.attitude_prior_rad * opt.attitude_prior_rad);
-    for (int it = 0; it < opt.fit_iterations; ++it) {
-      const auto poseOf = [&](const Eigen::Matrix<double, 5, 1>& x) {
-        return cameraInKf(SE2d(x(0), x(1), x(2)), x(3), x(4)).inverse();
-      };
-      const SE3d T0s = poseOf(xi);
-      SE3d Td[5];
-      const double eps[5] = {1e-5, 1e-5, 1e-6, 1e-6, 1e-6};
-      for (int p = 0; p < np; ++p) {
-        Eigen::Matrix<double, 5, 1> x = xi;
-        x(p) += eps[p];
-        Td[p] = poseOf(x);
-      }
-      Eigen::Matrix<double, 5, 5> H = Eigen::Matrix<double, 5, 5>::Zero();
-      Eigen::Matrix<double, 5, 1> g = Eigen::Matrix<double, 5, 1>::Zero();
-      double sse = 0.0;
-      n_in = 0;
-      // On the last pass, re-classify inliers with the final threshold.
-      const double thr = it == 0 ? opt.ransac_threshold_px : opt.inlier_threshold_px;
-      for (int k = 0; k < m; ++k) {
-        const Eigen::Vector3d P(ga[static_cast<std::size_t>(k)].x(), ga[static_cast<std::size_t>(k)].y(), 0.0);
-        const Eigen::Vector3d pc = T0s * P;
-        Eigen::Vector2d uv;
-        Eigen::Matrix<double, 2, 3> Jp;
-        if (!cam.project(pc, &uv, &Jp)) {
-          is_in[static_cast<std::size_t>(k)] = 0;
-          continue;
-        }
-        const Eigen::Vector2d e = uv - zm[static_cast<std::size_t>(k)];
-        const double en = e.norm();
-        if (it > 0) is_in[static_cast<std::size_t>(k)] = en < thr * 2.0 ? 1 : 0;
-        if (!is_in[static_cast<std::size_t>(k)]) continue;
-        Eigen::Matrix<double, 2, 5> J = Eigen::Matrix<double, 2, 5>::Zero();
-        for (int p = 0; p < np; ++p) J.col(p) = Jp * ((Td[p] * P - pc) / eps[p]);
-        const double w = en <= thr ? 1.0 : thr / en;  // Huber
-        H += w * J.transpose() * J;
-        g += w * J.transpose() * e;
-        sse += en * en;
-        ++n_in;
-      }
-      if (n_in < opt.min_inliers) break;
-      rms = std::sqrt(sse / n_in);
-      if (np == 5) {
-        H(3, 3) += prior_w;
-        H(4, 4) += prior_w;
-        g(3) += prior_w * xi(3);
-        g(4) += prior_w * xi(4);
-      } else {
-        for (int p = 3; p < 5; ++p) H(p, p) = 1.0;
-      }
-      H_last = H;
-      const Eigen::Matrix<double, 5, 1> dx = H.ldlt().solve(-g);
-      if (!dx.allFinite()) break;
-      xi += dx;
-      if (dx.head<2>().norm() < 1e-7 && std::abs(dx(2)) < 1e-8) break;
-    }
+    Fit fit = best ? *best : startFit(inl, std::nullopt);
+    refine(fit, opt.fit_iterations, !best);
+    const Eigen::Matrix<double, 5, 1>& xi = fit.xi;
+    const Eigen::Matrix<double, 5, 5>& H_last = fit.H;
+    const double rms = fit.rms;
+    const int n_in = fit.n_in;
     if (n_in < opt.min_inliers) {
       r.status = TrackingStatus::kLost;
       r.message = "too few inliers in the final fit (" + std::to_string(n_in) + ")";
@@ -903,7 +1049,8 @@ struct MonoGroundOdometer::Impl {
     r.rms_px = rms;
     r.features_used = n_in;
     r.features_rejected = rejected + (n - n_in);
-    const double sigma2 = std::max(rms * rms, 0.01);  // at least (0.1 px)^2
+    // Weighted: H is already the information (noise model); otherwise scale by the RMS.
+    const double sigma2 = weighted ? 1.0 : std::max(rms * rms, 0.01);  // at least (0.1 px)^2
     const Eigen::Matrix<double, 5, 5> C = H_last.inverse() * sigma2;
     r.step_covariance = C.topLeftCorner<3, 3>();
     bool redetect = false;

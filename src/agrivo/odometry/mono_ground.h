@@ -18,10 +18,14 @@
 //     not ground) over the visible ground (within max_ground_range_m); every frame each keyframe patch is tracked sub-pixel
 //     (inverse-compositional Lucas-Kanade with gain/bias compensation) through the local warp
 //     that the predicted motion gives (constant velocity from the time stamps, so dropped
-//     frames are bridged); a RANSAC with the minimal two-point SE(2) model on the ground, then
-//     a robust Gauss-Newton fit of the SE(2) pose relative to the keyframe and the camera's
-//     roll/pitch (vibration) to the pixel measurements: points above the ground, moving
-//     shadows and mismatches do not follow the plane's motion and are rejected. The keyframe
+//     frames are bridged); each track is weighted by its expected error (its patch's structure
+//     tensor and the image noise); a locally optimised RANSAC with the minimal two-point SE(2)
+//     model on the ground, each new best consensus refined by a robust Gauss-Newton fit of the
+//     SE(2) pose relative to the keyframe and the camera's roll/pitch (vibration) to the pixel
+//     measurements and scored by its inliers minus the points below its plane (the ground is
+//     the lowest surface in view): points above the ground, moving shadows and mismatches do
+//     not follow the plane's motion and are rejected, and a consensus on an elevated surface
+//     (a band of a bench face) loses to the floor. The keyframe
 //     is kept while enough of it is tracked, which stops frame-to-frame drift. Where a keyframe
 //     has too few corners (sand, smooth concrete) the ground region is registered directly
 //     instead: a bird's-eye view through the flat-ground model, aligned in SE(2)
@@ -120,12 +124,41 @@ struct MonoGroundOptions {
   // ---- keyframe method: fit ----
   /// RANSAC hypotheses (two-point SE(2) on the ground). Default 64.
   int ransac_iterations = 64;
-  /// RANSAC inlier threshold on the ground, in pixels of the image (the ground error is
-  /// converted with each point's ground resolution) (px). Default 1.0.
+  /// With noise_weighted_fit false: RANSAC inlier threshold on the ground, in pixels of the
+  /// image (the ground error is converted with each point's ground resolution) (px).
+  /// Default 1.0.
   double ransac_threshold_px = 1.0;
-  /// Inlier threshold of the final robust fit (px); sub-pixel tracks of ground corners agree to
-  /// ~0.1 px. Default 0.4.
+  /// With noise_weighted_fit false: inlier threshold of the final robust fit (px; inliers
+  /// within twice this, Huber weights beyond it). Default 0.4.
   double inlier_threshold_px = 0.4;
+  /// Weight and test each feature by its expected tracking error instead of by isotropic pixel
+  /// thresholds: the position covariance of a tracked patch is s^2 (sum grad grad^T)^-1 (its
+  /// structure tensor, mapped into the current image by the predicted warp), s being the median
+  /// RMS grey residual of this frame's tracks (the image noise), plus
+  /// tracking_noise_floor_px^2 in every direction (interpolation, model error). Residuals are
+  /// then Mahalanobis distances: RANSAC inliers within ransac_threshold_sigma, final-fit
+  /// inliers within inlier_threshold_sigma (Huber weights beyond half of it). A patch on an
+  /// edge (aperture problem: the foot of a bench, a shadow border) counts only across the
+  /// edge. false: ransac_threshold_px and inlier_threshold_px. Default true.
+  bool noise_weighted_fit = true;
+  /// RANSAC inlier threshold (standard deviations of the expected tracking error): loose,
+  /// since the two-point model lacks the attitude (vibration moves far ground points by
+  /// pixels); doubled up to twice when no hypothesis finds min_inliers. Default 10.
+  double ransac_threshold_sigma = 10.0;
+  /// Final-fit inlier threshold (standard deviations; 3 is the 99 % quantile of a 2-d normal
+  /// residual). Default 3.
+  double inlier_threshold_sigma = 3.0;
+  /// Floor of the expected tracking error (px, each direction): bilinear interpolation and the
+  /// local affine warp err by a few hundredths of a pixel. Default 0.08.
+  double tracking_noise_floor_px = 0.08;
+  /// With noise_weighted_fit: the ground is the lowest surface in view, so a RANSAC hypothesis
+  /// is scored by its inliers minus the points significantly below its plane (a consensus on
+  /// an elevated surface, e.g. a band of a bench face, leaves the true ground below it).
+  /// Default true.
+  bool prefer_lowest_plane = true;
+  /// ... "below" means lower by more than this (m) and by inlier_threshold_sigma standard
+  /// deviations. Default 0.02.
+  double below_plane_margin_m = 0.02;
   /// Gauss-Newton iterations of the final fit. Default 6.
   int fit_iterations = 6;
   /// Also estimate the camera's roll and pitch relative to the ground each frame (vibration).
@@ -152,6 +185,13 @@ struct MonoGroundOptions {
   /// High-pass filter of the bird's-eye view: minus its box mean over this size (m); removes
   /// vignetting, exposure and soft shading. Default 0.12.
   double bev_highpass_m = 0.12;
+  /// Gaussian low-pass of the image before it is resampled into the bird's-eye view (sigma,
+  /// px of the image; 0: none): against aliasing where the grid is coarser than the image
+  /// (near ground) and against sensor noise. Default 1.
+  double bev_prefilter_sigma_px = 1.0;
+  /// Fraction of the keyframe's bird's-eye samples used in the registration: those with the
+  /// strongest gradients (flat samples carry no information on the motion). Default 1.
+  double bev_keep_fraction = 1.0;
   /// Gauss-Newton iterations of the SE(2) registration at most. Default 10.
   int bev_iterations = 10;
   /// A new bird's-eye keyframe after this distance (m) ... Default 0.15.

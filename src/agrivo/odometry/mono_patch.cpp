@@ -44,6 +44,7 @@ bool makeTemplate(const ImageViewU8& img, int u, int v, int half, PatchTemplate*
   t->spread = std::sqrt(var / static_cast<double>(n));
   const double det = H.determinant();
   if (!(det > 1e-6 * H.trace() * H.trace()) || t->spread < 0.5) return false;
+  t->H = H;
   t->H_inv = H.inverse();
   return true;
 }

@@ -23,7 +23,9 @@ struct PatchTemplate {
   int half = 0;                ///< h: the patch is (2h + 1)^2 pixels
   std::vector<float> value;    ///< T(o) - mean, row-major over o
   std::vector<float> gx, gy;   ///< central-difference gradients of T (grey levels / px)
-  Eigen::Matrix2d H_inv = Eigen::Matrix2d::Zero();  ///< (sum grad grad^T)^-1
+  Eigen::Matrix2d H = Eigen::Matrix2d::Zero();      ///< sum grad grad^T (structure tensor)
+  Eigen::Matrix2d H_inv = Eigen::Matrix2d::Zero();  ///< its inverse: the position covariance of
+                                                    ///< the tracked patch per unit grey noise
   double spread = 0.0;         ///< standard deviation of T (grey levels)
 };
 
