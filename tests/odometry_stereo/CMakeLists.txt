@@ -8,3 +8,6 @@ agrivo_add_test(test_stereo_down_acceptance SOURCES test_stereo_down_acceptance.
                 DEPS agrivo::odometry agrivo::sim agrivo::camera LABELS acceptance)
 agrivo_add_test(test_stereo_down_real SOURCES test_stereo_down_real.cpp
                 DEPS agrivo::odometry agrivo::io agrivo::camera opencv_imgcodecs opencv_imgproc)
+# Sugar Beets 2016 (../shared/data/sugarbeets-bonirob): mono-downward speed vs RTK, heading.
+agrivo_add_test(test_stereo_down_sugarbeets SOURCES test_stereo_down_sugarbeets.cpp
+                DEPS agrivo::odometry agrivo::camera opencv_imgcodecs opencv_imgproc LABELS real)

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "agrivo/camera/ground_plane.h"
 #include "agrivo/core/error.h"
@@ -194,6 +195,42 @@ TEST(StereoDown, StandingStillReportsNoMotionAndMarkCounts) {
   EXPECT_LT(def.sinceMark().distance(), 1e-3);
   def.reset();
   EXPECT_EQ(def.sinceMark().distance(), 0.0);
+}
+
+// The coarse search (coarse_search_scale) on a mono camera straight down over a synthetic
+// soil-like texture: the second frame is moved by 62 % of the image height (38 % overlap),
+// far beyond initial_search_radius_px; the default loses it, the coarse search finds it.
+TEST(StereoDown, CoarseSearchRecoversLargeMotionInMonoMode) {
+  cv::Mat noise(1200, 640, CV_8UC1), tex;
+  cv::RNG rng(7);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(noise, tex, cv::Size(0, 0), 2.0);
+  cv::normalize(tex, tex, 0, 255, cv::NORM_MINMAX);
+  const double f = 600.0, h = 0.5;
+  const Camera cam = Camera::pinhole(640, 480, f, f, 319.5, 239.5);
+  const SE3d T_BS = cameraMountPose(0.0, 0.0, h, 90.0 * kDeg);
+  const int shift = 300;  // rows
+  const cv::Mat a = tex(cv::Rect(0, 400, 640, 480)).clone();
+  const cv::Mat b = tex(cv::Rect(0, 400 - shift, 640, 480)).clone();
+  auto measure = [&](const StereoDownOptions& o, StereoDownResult* res) {
+    StereoDownOdometer odo(cam, T_BS, o);
+    odo.process(test::view(a), 0);
+    *res = odo.process(test::view(b), 100'000'000);
+  };
+  StereoDownResult plain, coarse;
+  StereoDownOptions o;
+  o.windows_x = 6;
+  o.windows_y = 8;
+  o.grid_extent = 0.95;
+  measure(o, &plain);
+  EXPECT_FALSE(plain.status == TrackingStatus::kTracking &&
+               std::abs(plain.step.translation().norm() - shift * h / f) < 0.01 * shift * h / f);
+  o.coarse_search_scale = 8;
+  measure(o, &coarse);
+  ASSERT_EQ(coarse.status, TrackingStatus::kTracking) << coarse.message;
+  EXPECT_NEAR(coarse.step.translation().norm(), shift * h / f, 0.002 * shift * h / f);
+  EXPECT_LT(std::abs(coarse.step.theta()), 0.05 * kDeg);
+  EXPECT_GE(coarse.windows_used, 8);
 }
 
 }  // namespace

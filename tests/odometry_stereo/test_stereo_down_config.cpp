@@ -46,6 +46,14 @@ TEST(StereoDownConfig, YamlRoundTripAndOverrides) {
   const StereoDownOptions back = parseStereoDownOptions(stereoDownOptionsToYaml(o), StereoDownOptions{});
   EXPECT_EQ(stereoDownOptionsToYaml(back), stereoDownOptionsToYaml(o));
   EXPECT_DOUBLE_EQ(back.gate_range, 0.123456789);
+  // The coarse search (off by default) is read and written like every other field.
+  EXPECT_EQ(StereoDownOptions{}.coarse_search_scale, 1);
+  const StereoDownOptions c =
+      parseStereoDownOptions("coarse_search_scale: 8\ncoarse_window_size: 21\n", StereoDownOptions{});
+  EXPECT_EQ(c.coarse_search_scale, 8);
+  EXPECT_EQ(c.coarse_window_size, 21);
+  EXPECT_EQ(stereoDownOptionsToYaml(parseStereoDownOptions(stereoDownOptionsToYaml(c), StereoDownOptions{})),
+            stereoDownOptionsToYaml(c));
 
   const auto dir = test::scratchDir("stereo_down_config");
   const auto file = dir / "opts.yaml";
@@ -74,6 +82,8 @@ TEST(StereoDownConfig, ErrorsNameFileAndKey) {
   expectError("window_size: 32\n", "window_size");
   expectError("keyframes: [1, 2]\n", "keyframes");
   expectError("preset: best\n", "preset");
+  expectError("coarse_search_scale: 0\n", "coarse_search_scale");
+  expectError("coarse_window_size: 16\n", "coarse_window_size");
   expectError("window_size: [\n", "malformed");
   EXPECT_THROW(readStereoDownOptions(dir / "missing.yaml", StereoDownOptions{}), IoError);
 }

@@ -50,6 +50,8 @@ const std::vector<Field>& fields() {
       field("predict_motion", &O::predict_motion),
       field("search_radius_px", &O::search_radius_px),
       field("initial_search_radius_px", &O::initial_search_radius_px),
+      field("coarse_search_scale", &O::coarse_search_scale),
+      field("coarse_window_size", &O::coarse_window_size),
       field("missing_frame_search_growth", &O::missing_frame_search_growth),
       field("missing_frame_ratio", &O::missing_frame_ratio),
       field("keyframes", &O::keyframes),

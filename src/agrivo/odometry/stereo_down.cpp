@@ -61,6 +61,10 @@ bool StereoDownOptions::isValid(std::string* why) const {
   if (search_radius_px < 1 || search_radius_px > 256) return fail("search_radius_px must be in [1, 256]");
   if (initial_search_radius_px < 1 || initial_search_radius_px > 256)
     return fail("initial_search_radius_px must be in [1, 256]");
+  if (coarse_search_scale < 1 || coarse_search_scale > 32)
+    return fail("coarse_search_scale must be in [1, 32]");
+  if (coarse_window_size < 7 || coarse_window_size % 2 == 0 || coarse_window_size > 201)
+    return fail("coarse_window_size must be odd and in [7, 201]");
   if (!(missing_frame_search_growth >= 0.0 && missing_frame_search_growth <= 10.0))
     return fail("missing_frame_search_growth must be in [0, 10]");
   if (!(missing_frame_ratio > 1.0) || !fin(missing_frame_ratio))
@@ -206,6 +210,7 @@ struct StereoDownOdometer::Impl {
     SE3d T_W_K;
     std::vector<KfWindow> windows;
     double ext_heading = 0.0;
+    cv::Mat coarse;  ///< the working left image downsampled (coarse_search_scale > 1)
   };
 
   // State.
@@ -358,6 +363,7 @@ struct StereoDownOdometer::Impl {
   /// depth_trusted: the last depth (from a well tracked frame) may narrow the disparity search.
   void makeKeyframe(const ImageViewU8& left, const ImageViewU8& right, bool depth_trusted) {
     kf.windows.clear();
+    kf.coarse = downsample(left);
     kf.T_W_K = T_W_V;
     kf.ext_heading = ext_heading;
     T_K_V = SE3d();
@@ -415,6 +421,80 @@ struct StereoDownOdometer::Impl {
       for (const auto& w : kf.windows) s += w.disparity;
       last_disparity = s / static_cast<double>(kf.windows.size());
     }
+  }
+
+  /// The image downsampled by coarse_search_scale (area average); empty when that is 1.
+  cv::Mat downsample(const ImageViewU8& img) const {
+    cv::Mat out;
+    const int s = opt.coarse_search_scale;
+    if (s <= 1) return out;
+    const int w = img.width / s, h = img.height / s;
+    if (w < opt.coarse_window_size + 2 || h < opt.coarse_window_size + 2) return out;
+    const cv::Mat src(img.height, img.width, CV_8UC1, const_cast<std::uint8_t*>(img.data),
+                      static_cast<std::size_t>(img.stride_bytes));
+    cv::resize(src, out, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    return out;
+  }
+
+  /// Coarse search (no prediction): every keyframe window, cut from the downsampled keyframe,
+  /// is matched over the whole downsampled current image (highest NCC peak, sub-pixel by the
+  /// paraboloid); the shift (full-resolution px) that most windows agree on within 1.5 coarse
+  /// px, as the median of those windows. Empty when fewer than two windows agree.
+  std::optional<Eigen::Vector2d> coarseShift(const ImageViewU8& left) const {
+    if (kf.coarse.empty()) return std::nullopt;
+    const cv::Mat cur = downsample(left);
+    if (cur.size() != kf.coarse.size()) return std::nullopt;
+    const int s = opt.coarse_search_scale, nc = opt.coarse_window_size, hc = nc / 2;
+    const ImageViewU8 kv(kf.coarse.ptr<std::uint8_t>(0), kf.coarse.cols, kf.coarse.rows,
+                         static_cast<std::ptrdiff_t>(kf.coarse.step[0]));
+    const ImageViewU8 cvw(cur.ptr<std::uint8_t>(0), cur.cols, cur.rows,
+                          static_cast<std::ptrdiff_t>(cur.step[0]));
+    std::vector<Eigen::Vector2d> shifts;
+    std::vector<double> values;
+    for (const KfWindow& w : kf.windows) {
+      // Full-resolution pixel centre u maps to (u + 0.5) / s - 0.5 in the coarse image.
+      const int tx = static_cast<int>(std::lround((w.uv.x() + 0.5) / s - 0.5)) - hc;
+      const int ty = static_cast<int>(std::lround((w.uv.y() + 0.5) / s - 0.5)) - hc;
+      Template t;
+      if (!stereo_detail::cutTemplate(kv, tx, ty, nc, &t) || t.stddev < opt.min_texture_std) continue;
+      NccSurface surf;
+      if (!stereo_detail::nccSurface(t, cvw, 0, 0, cur.cols, cur.rows, &surf)) continue;
+      const IntPeak p = stereo_detail::selectPeak(
+          surf, Eigen::Vector2d(tx - surf.x0, ty - surf.y0), GateOptions{0.0, 0.0});
+      if (!p.valid || p.value < opt.min_peak) continue;
+      Eigen::Vector2d o = Eigen::Vector2d::Zero();
+      Eigen::Matrix2d A;
+      double val;
+      if (!stereo_detail::paraboloidPeak(surf, p.i, p.j, &o, &A, &val)) o.setZero();
+      shifts.emplace_back((surf.x0 + p.i + o.x() - tx) * s, (surf.y0 + p.j + o.y() - ty) * s);
+      values.push_back(p.value);
+    }
+    const double tol = 1.5 * s;
+    std::size_t best = 0;
+    int best_count = 0;
+    double best_sum = 0.0;
+    for (std::size_t i = 0; i < shifts.size(); ++i) {
+      int count = 0;
+      double sum = 0.0;
+      for (std::size_t j = 0; j < shifts.size(); ++j)
+        if ((shifts[j] - shifts[i]).norm() <= tol) {
+          ++count;
+          sum += values[j];
+        }
+      if (count > best_count || (count == best_count && sum > best_sum)) {
+        best = i;
+        best_count = count;
+        best_sum = sum;
+      }
+    }
+    if (best_count < 2) return std::nullopt;
+    std::vector<double> sx, sy;
+    for (const Eigen::Vector2d& d : shifts)
+      if ((d - shifts[best]).norm() <= tol) {
+        sx.push_back(d.x());
+        sy.push_back(d.y());
+      }
+    return Eigen::Vector2d(median(sx), median(sy));
   }
 
   ImageViewU8 prepare(const ImageViewU8& in, const UndistortMaps& maps, cv::Mat* work) const {
@@ -537,6 +617,10 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     peaks[wi] = stereo_detail::selectPeak(s, e, g);
     return peaks[wi].valid;
   };
+  // Without a prediction, the coarse search (if enabled) gives one shift for all windows.
+  const std::optional<Eigen::Vector2d> coarse_shift =
+      opt.predict_motion && !predicted && opt.coarse_search_scale > 1 ? coarseShift(left)
+                                                                      : std::nullopt;
   for (std::size_t wi = 0; wi < nw; ++wi) {
     const KfWindow& w = kf.windows[wi];
     uv_preds[wi] = w.uv;
@@ -546,6 +630,8 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
       if (!(p_R0.z() > 1e-6)) continue;
       uv_preds[wi] = Eigen::Vector2d(fx * p_R0.x() / p_R0.z() + cx, fy * p_R0.y() / p_R0.z() + cy);
       depth_preds[wi] = p_R0.z();
+    } else if (coarse_shift) {
+      uv_preds[wi] = w.uv + *coarse_shift;
     }
     visible[wi] = 1;
     expected_uvs[wi] = opt.predict_motion ? uv_preds[wi] : w.uv + last_shift;

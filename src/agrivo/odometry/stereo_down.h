@@ -62,6 +62,16 @@ struct StereoDownOptions {
   /// Half-width of the temporal search when no motion is known yet (first step, after a
   /// loss) (px).
   int initial_search_radius_px = 32;
+  /// Coarse search when no motion is known (first step, after a loss): > 1 first matches
+  /// every keyframe window over the whole current image downsampled by this factor (area
+  /// average), and the shift most windows agree on (within 1.5 coarse px) becomes the
+  /// prediction that the initial_search_radius_px search refines at full resolution. This
+  /// recovers motions of most of the image per frame (little overlap, e.g. 1 Hz frames);
+  /// 1 (default, seed) = off: the initial search covers initial_search_radius_px only.
+  int coarse_search_scale = 1;
+  /// Side of the windows of the coarse search, in pixels of the downsampled image (odd,
+  /// >= 7; covers coarse_search_scale times as many full-resolution pixels).
+  int coarse_window_size = 15;
   /// Enlarge the search by this factor per missing frame detected from the time stamps
   /// (radius x (1 + factor x missing)); the seed doubles it for one missing frame.
   double missing_frame_search_growth = 1.0;
