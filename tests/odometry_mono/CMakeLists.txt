@@ -5,3 +5,10 @@ agrivo_add_test(test_mono_ground SOURCES test_mono_ground.cpp
 agrivo_add_test(test_mono_acceptance SOURCES test_mono_acceptance.cpp
                 DEPS agrivo::odometry agrivo::io agrivo::sim
                 LABELS acceptance)
+# Real KITTI frame pairs (../shared/data/kitti): the mounting fitted on one pair (calib), the
+# odometer run on the others (label real; skipped when the data is missing).
+if(TARGET agrivo::calib)
+  agrivo_add_test(test_mono_kitti SOURCES test_mono_kitti.cpp
+                  DEPS agrivo::odometry agrivo::calib agrivo::camera opencv_imgcodecs
+                  LABELS real)
+endif()

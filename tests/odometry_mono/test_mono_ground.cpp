@@ -80,6 +80,9 @@ TEST(MonoGroundConfig, YamlRoundTripsEveryField) {
   o.bev_highpass_m = 0.2;
   o.seed_window_sigma_px = 1.5;
   o.klt_epsilon_px = 0.0123456789;
+  o.coarse_start = true;
+  o.coarse_forward_max_m = 3.5;
+  o.coarse_yaw_step_rad = 0.004;
   const std::string yaml = monoGroundOptionsToYaml(o);
   const MonoGroundOptions back = parseMonoGroundOptions(yaml, "round.yaml", MonoGroundOptions{});
   EXPECT_EQ(monoGroundOptionsToYaml(back), yaml);
@@ -87,6 +90,9 @@ TEST(MonoGroundConfig, YamlRoundTripsEveryField) {
   EXPECT_EQ(back.grid_cols, 7);
   EXPECT_DOUBLE_EQ(back.klt_epsilon_px, 0.0123456789);
   EXPECT_FALSE(back.bev_enabled);
+  EXPECT_TRUE(back.coarse_start);
+  EXPECT_DOUBLE_EQ(back.coarse_forward_max_m, 3.5);
+  EXPECT_DOUBLE_EQ(back.coarse_yaw_step_rad, 0.004);
   // The default text also round-trips, and a partial file only overrides its keys.
   EXPECT_EQ(monoGroundOptionsToYaml(parseMonoGroundOptions(
                 monoGroundOptionsToYaml(MonoGroundOptions{}), "d.yaml", o)),

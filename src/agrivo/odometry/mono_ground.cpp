@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -119,6 +120,16 @@ bool MonoGroundOptions::isValid(std::string* why) const {
   if (keyframe_min_inliers < min_inliers)
     return bad("keyframe_min_inliers must be at least min_inliers");
   if (!(max_speed_mps > 0.0) || !finite(max_speed_mps)) return bad("max_speed_mps must be positive");
+  if (!finite(coarse_forward_min_m) || !finite(coarse_forward_max_m) || coarse_forward_max_m < coarse_forward_min_m)
+    return bad("coarse_forward_min_m / coarse_forward_max_m must be finite, min <= max");
+  if (!(coarse_forward_step_m > 0.0) || !finite(coarse_forward_step_m) ||
+      (coarse_forward_max_m - coarse_forward_min_m) / coarse_forward_step_m > 2000.0)
+    return bad("coarse_forward_step_m must be positive, at most 2000 steps");
+  if (!(coarse_yaw_max_rad >= 0.0) || !finite(coarse_yaw_max_rad) || coarse_yaw_max_rad > 1.0)
+    return bad("coarse_yaw_max_rad must be in [0, 1]");
+  if (!(coarse_yaw_step_rad > 0.0) || !finite(coarse_yaw_step_rad) || coarse_yaw_max_rad / coarse_yaw_step_rad > 200.0)
+    return bad("coarse_yaw_step_rad must be positive, at most 200 steps each side");
+  if (coarse_iterations < 1 || coarse_iterations > 50) return bad("coarse_iterations must be in [1, 50]");
   if (!(max_turn_rate_rps > 0.0) || !finite(max_turn_rate_rps))
     return bad("max_turn_rate_rps must be positive");
   if (!(min_mean_grey >= 0.0 && min_mean_grey < max_mean_grey && max_mean_grey <= 255.0))
@@ -223,6 +234,7 @@ struct MonoGroundOdometer::Impl {
   SE2d pose_W_V;
   SE2d velocity_step;  ///< last measured step per nominal_dt (for prediction)
   double last_step_dt_s = 0.0;
+  bool motion_known = false;  ///< the last frame was tracked (coarse_start scans otherwise)
   MotionSinceMark since_mark;
 
   // seed state
@@ -306,6 +318,7 @@ struct MonoGroundOdometer::Impl {
     kf.clear();
     velocity_step = SE2d();
     last_step_dt_s = 0.0;
+    motion_known = false;
     roll = pitch = 0.0;
     T_kf_last = SE2d();
     kf_reference = 0;
@@ -397,6 +410,7 @@ struct MonoGroundOdometer::Impl {
       since_mark.add(r.step, pose_W_V);
       velocity_step = r.step;
       last_step_dt_s = dt_s;
+      motion_known = true;
     } else {
       const std::string why = r.message;
       lose(r, dt_s, why);
@@ -414,6 +428,7 @@ struct MonoGroundOdometer::Impl {
   void lose(MonoGroundResult& r, double dt_s, const std::string& why) {
     r.status = TrackingStatus::kLost;
     r.message = why;
+    motion_known = false;
     SE2d pred;
     if (opt.predict_motion && last_step_dt_s > 0.0 && dt_s > 0.0)
       pred = SE2d::exp(velocity_step.log() * (dt_s / last_step_dt_s));
@@ -728,11 +743,12 @@ struct MonoGroundOdometer::Impl {
     SE2d pred_step;
     if (opt.predict_motion && last_step_dt_s > 0.0)
       pred_step = SE2d::exp(velocity_step.log() * (dt_s / last_step_dt_s));
-    const SE2d T_kf_pred = T_kf_last * pred_step;
+    SE2d T_kf_pred = T_kf_last * pred_step;
     if (bev_mode) {
       bevStep(img, T_kf_pred, r);
       return;
     }
+    if (opt.coarse_start && !motion_known) T_kf_pred = coarseStart(img);
     const SE3d T_S_kf = cameraInKf(T_kf_pred, roll, pitch).inverse();
 
     // Track every live feature through the predicted local warp.
@@ -1079,6 +1095,54 @@ struct MonoGroundOdometer::Impl {
   }
 
   bool pose_W_V_pending_kf_ = false;
+
+  /// coarse_start: the best planar motion (keyframe frame) of a grid of forward distances x
+  /// heading changes, scored by the keyframe patches tracked from where each one predicts them.
+  SE2d coarseStart(const ImageViewU8& img) {
+    const int h = opt.patch_px / 2;
+    const double cap2 = opt.klt_max_residual * opt.klt_max_residual;
+    const int nx = static_cast<int>(std::floor((opt.coarse_forward_max_m - opt.coarse_forward_min_m) /
+                                               opt.coarse_forward_step_m + 1e-9)) + 1;
+    const int ny = static_cast<int>(std::floor(opt.coarse_yaw_max_rad / opt.coarse_yaw_step_rad + 1e-9));
+    SE2d best = T_kf_last;
+    double best_cost = std::numeric_limits<double>::infinity();
+    for (int ix = 0; ix < nx; ++ix) {
+      const double x = opt.coarse_forward_min_m + ix * opt.coarse_forward_step_m;
+      for (int iy = -ny; iy <= ny; ++iy) {
+        const double th = iy * opt.coarse_yaw_step_rad;
+        // A forward drive with a constant turn rate: the arc of length x turning by th.
+        const SE2d step = SE2d::exp(Eigen::Vector3d(x, 0.0, th));
+        const SE2d T = T_kf_last * step;
+        const SE3d T_S_kf = cameraInKf(T, roll, pitch).inverse();
+        double cost = 0.0;
+        int used = 0;
+        for (const KfFeature& f : kf) {
+          if (!f.alive) continue;
+          Eigen::Matrix2d duv_dg;
+          Eigen::Vector2d c;
+          if (!pixelPerGround(f.g_kf, T_S_kf, &duv_dg, &c)) {
+            cost += cap2;
+            continue;
+          }
+          const Eigen::Matrix2d A = duv_dg * f.dG_duv;
+          const double reach = h * (std::abs(A(0, 0)) + std::abs(A(0, 1)) + std::abs(A(1, 0)) +
+                                    std::abs(A(1, 1))) + 2.0;
+          if (c.x() < reach || c.y() < reach || c.x() >= width - 1 - reach || c.y() >= height - 1 - reach) {
+            cost += cap2;  // leaves the view: counts as lost
+            continue;
+          }
+          const auto res = mono::trackPatch(img, f.tmpl, A, &c, opt.coarse_iterations, opt.klt_epsilon_px);
+          cost += res ? std::min(*res * *res, cap2) : cap2;
+          ++used;
+        }
+        if (used > 0 && cost < best_cost) {
+          best_cost = cost;
+          best = T;
+        }
+      }
+    }
+    return best;
+  }
 
   void bevStep(const ImageViewU8& img, const SE2d& T_kf_pred, MonoGroundResult& r) {
     const mono::BevResult b = bev.align(img, T_kf_pred, opt.bev_iterations);

@@ -212,6 +212,26 @@ struct MonoGroundOptions {
   /// Fastest plausible turn rate (rad/s). Default 1.5.
   double max_turn_rate_rps = 1.5;
 
+  // ---- keyframe method: coarse start (no motion known) ----
+  /// When no motion is known (the first frame tracked after the first image or after a loss)
+  /// the patch tracker needs a start within a few pixels, which a slow robot's zero prediction
+  /// gives but a car (10-40 px of road motion between frames) does not. With coarse_start,
+  /// such a frame first scans a grid of planar motions: forward distances coarse_forward_min_m
+  /// .. coarse_forward_max_m in steps of coarse_forward_step_m times heading changes within
+  /// +-coarse_yaw_max_rad in steps of coarse_yaw_step_rad; each candidate is scored by the
+  /// keyframe patches tracked from where it predicts them (coarse_iterations Lucas-Kanade
+  /// iterations each), summing min(residual, klt_max_residual)^2 over the patches (a lost
+  /// patch counts klt_max_residual); the best candidate is the prediction for the normal
+  /// tracking and fit. The bird's-eye path is not scanned. Default false (the prediction,
+  /// zero at the start, as before: the simulated scenarios start at rest).
+  bool coarse_start = false;
+  double coarse_forward_min_m = -0.2;  ///< see coarse_start. Default -0.2.
+  double coarse_forward_max_m = 2.0;   ///< see coarse_start. Default 2.0.
+  double coarse_forward_step_m = 0.05;  ///< see coarse_start. Default 0.05.
+  double coarse_yaw_max_rad = 0.03;     ///< see coarse_start. Default 0.03 (1.7 deg).
+  double coarse_yaw_step_rad = 0.0025;  ///< see coarse_start. Default 0.0025.
+  int coarse_iterations = 4;            ///< see coarse_start. Default 4.
+
   // ---- image checks (both methods) ----
   /// Mean grey level below which a frame is black (lost). Default 8.
   double min_mean_grey = 8.0;
