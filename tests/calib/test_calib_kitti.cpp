@@ -11,7 +11,6 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -20,6 +19,7 @@
 #include "agrivo/camera/ground_plane.h"
 #include "agrivo/geometry/angles.h"
 #include "agrivo/io/calibration_io.h"
+#include "agrivo/io/trajectory_io.h"
 #include "test_paths.h"
 #ifdef AGRIVO_CLI_PATH
 #include "cli/cli_runner.h"
@@ -33,15 +33,7 @@ namespace fs = std::filesystem;
 /// Camera poses (cam0-to-world) of a KITTI pose file, line k = frame k.
 std::vector<SE3d> readKittiPoses(const fs::path& file) {
   std::vector<SE3d> out;
-  std::ifstream in(file);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream ss(line);
-    Eigen::Matrix<double, 3, 4> m;
-    for (int i = 0; i < 12; ++i) ss >> m(i / 4, i % 4);
-    if (!ss) break;
-    out.push_back(SE3d::fromMatrix3x4(m));
-  }
+  for (const StampedPose& p : readTrajectory(file).trajectory.poses) out.push_back(p.T_w_b);
   return out;
 }
 

@@ -9,6 +9,6 @@ agrivo_add_test(test_mono_acceptance SOURCES test_mono_acceptance.cpp
 # odometer run on the others (label real; skipped when the data is missing).
 if(TARGET agrivo::calib)
   agrivo_add_test(test_mono_kitti SOURCES test_mono_kitti.cpp
-                  DEPS agrivo::odometry agrivo::calib agrivo::camera opencv_imgcodecs
+                  DEPS agrivo::odometry agrivo::calib agrivo::camera agrivo::io opencv_imgcodecs
                   LABELS real)
 endif()

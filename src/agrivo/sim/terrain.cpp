@@ -182,16 +182,12 @@ Eigen::Vector3d Terrain::Sampler::normal(double x, double y, double scale_m) {
   if (terrain_.isFlat()) return Eigen::Vector3d::UnitZ();
   const int level = static_cast<int>(levelFor(scale_m));  // >= 0: truncation is floor
   // Gradient of the bilinear surface at (x, y): one cell, four texels.
-  const int n = terrain_.options_.tile_texels, stride = n + 1;
+  Cell c;
+  heightCell(level, x, y, &c);
   const double inv = inv_texel_[static_cast<std::size_t>(level)];
-  double ax, ay;
-  const std::int64_t gi = splitTexel(x * inv - 0.5, &ax), gj = splitTexel(y * inv - 0.5, &ay);
-  const std::int64_t mask = n - 1;
-  const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
-  const float* c0 = t.height.data() + static_cast<std::size_t>(gi & mask) * stride + static_cast<std::size_t>(gj & mask);
-  const double v00 = c0[0], v10 = c0[stride], v01 = c0[1], v11 = c0[stride + 1];
-  const double dzdx = ((v10 - v00) * (1.0 - ay) + (v11 - v01) * ay) * inv;
-  const double dzdy = ((v01 - v00) * (1.0 - ax) + (v11 - v10) * ax) * inv;
+  const double v00 = c.v00, v10 = c.v10, v01 = c.v01, v11 = c.v11;
+  const double dzdx = ((v10 - v00) * (1.0 - c.w) + (v11 - v01) * c.w) * inv;
+  const double dzdy = ((v01 - v00) * (1.0 - c.u) + (v11 - v10) * c.u) * inv;
   return Eigen::Vector3d(-dzdx, -dzdy, 1.0).normalized();
 }
 

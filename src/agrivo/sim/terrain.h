@@ -113,8 +113,6 @@ class Terrain {
       float v00 = 0.f, v10 = 0.f, v01 = 0.f, v11 = 0.f;
     };
     void heightCell(int level, double x, double y, Cell* cell);
-    /// Texel size of a level (m).
-    double texel(int level) const { return texel_[static_cast<std::size_t>(level)]; }
     /// Level whose texel best matches a footprint (fractional).
     double levelFor(double footprint_m) const;
     /// Maximum height over the block of bilinear cells containing (x, y) at a level, and the
@@ -172,13 +170,6 @@ class Terrain {
 
 // ---- hot path, inline ------------------------------------------------------------------
 
-/// floor() without a libm call (the x86-64 baseline has no rounding instruction); exact for
-/// |x| < 2^62.
-inline std::int64_t floorToInt(double x) {
-  const auto i = static_cast<std::int64_t>(x);
-  return i - static_cast<std::int64_t>(x < static_cast<double>(i));
-}
-
 /// floor(g) for a texel coordinate, and the fraction g - floor(g): g is shifted by 2^31 so that
 /// truncation is the floor (one conversion each way instead of a compare and correction);
 /// exact to 2^-21 texel for |g| < 2^31 texels (thousands of km at millimetre texels).
@@ -221,20 +212,11 @@ inline double Terrain::Sampler::levelFor(double footprint_m) const {
 }
 
 inline float Terrain::Sampler::bilinearHeight(int level, double x, double y) {
-  const int n = terrain_.options_.tile_texels;
-  const int stride = n + 1;
-  const double inv = inv_texel_[static_cast<std::size_t>(level)];
-  // Texel centres at (i + 0.5) * texel: continuous texel coordinate minus 0.5.
-  double fx, fy;
-  const std::int64_t gi = splitTexel(x * inv - 0.5, &fx), gj = splitTexel(y * inv - 0.5, &fy);
-  const float ax = static_cast<float>(fx), ay = static_cast<float>(fy);
-  const std::int64_t mask = n - 1;
-  // Arithmetic shift: floor division by the tile size, also for negative coordinates.
-  const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
-  const float* c0 = t.height.data() + static_cast<std::size_t>(gi & mask) * stride + static_cast<std::size_t>(gj & mask);
-  const float v00 = c0[0], v10 = c0[stride], v01 = c0[1], v11 = c0[stride + 1];
-  const float top = v00 + ax * (v10 - v00);
-  const float bot = v01 + ax * (v11 - v01);
+  Cell c;
+  heightCell(level, x, y, &c);
+  const float ax = static_cast<float>(c.u), ay = static_cast<float>(c.w);
+  const float top = c.v00 + ax * (c.v10 - c.v00);
+  const float bot = c.v01 + ax * (c.v11 - c.v01);
   return top + ay * (bot - top);
 }
 
