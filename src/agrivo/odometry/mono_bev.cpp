@@ -4,6 +4,8 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "agrivo/camera/ground_plane.h"
@@ -87,9 +89,7 @@ bool BevRegistration::setKeyframe(const ImageViewU8& img) {
   if (!configured()) return false;
   cv::Mat kf;
   warp(img, &kf);
-  kf_g_.clear();
-  kf_v_.clear();
-  kf_d_.clear();
+  kf_.clear();
   double s2 = 0.0;
   const double inv_res = 1.0 / res_;
   // Keep a margin of 3 from the grid's edge. Gradients on the ground (grey levels / m): rows
@@ -99,115 +99,241 @@ bool BevRegistration::setKeyframe(const ImageViewU8& img) {
     const float* p = kf.ptr<float>(r);
     const float* pu = kf.ptr<float>(r - 1);
     const float* pd = kf.ptr<float>(r + 1);
+    const std::uint8_t* ok = valid_.ptr<std::uint8_t>(r);
     for (int c = 3; c < cols_ - 3; ++c) {
-      if (!valid_.at<std::uint8_t>(r, c)) continue;
+      if (!ok[c]) continue;
       const float v = p[c];
-      const double gx = -0.5 * static_cast<double>(pd[c] - pu[c]) * inv_res;
-      const double gy = -0.5 * static_cast<double>(p[c + 1] - p[c - 1]) * inv_res;
-      kf_g_.emplace_back(x_max_ - r * res_, y_max_ - c * res_);
-      kf_v_.push_back(v);
-      kf_d_.emplace_back(gx, gy);
+      // Sobel: the centre sample's own noise, which is in the residual, is not in its gradient,
+      // and the gradient's noise is 2.7x smaller than a central difference's (a noisy
+      // Jacobian shortens every Gauss-Newton step: errors in variables).
+      const double gx = -0.125 * inv_res *
+                        static_cast<double>((pd[c - 1] + 2.0f * pd[c] + pd[c + 1]) - (pu[c - 1] + 2.0f * pu[c] + pu[c + 1]));
+      const double gy = -0.125 * inv_res *
+                        static_cast<double>((pu[c + 1] + 2.0f * p[c + 1] + pd[c + 1]) - (pu[c - 1] + 2.0f * p[c - 1] + pd[c - 1]));
+      // Inverse compositional: the residual's Jacobian with respect to a motion delta of the
+      // keyframe's ground point, B_kf(exp(delta) g) ~ B_kf(g) + J delta, with
+      // exp(delta) g = g + (dx, dy) + dtheta (-gy, gx). Constant for the keyframe.
+      const double x = x_max_ - r * res_, y = y_max_ - c * res_;
+      kf_.push(static_cast<float>(r), static_cast<float>(c), v, static_cast<float>(gx),
+               static_cast<float>(gy), static_cast<float>(-gx * y + gy * x));
       mag.push_back(static_cast<float>(gx * gx + gy * gy));
       s2 += static_cast<double>(v * v);
     }
   }
-  if (kf_v_.size() < 100) return false;
-  kf_sigma_ = std::sqrt(s2 / static_cast<double>(kf_v_.size()));
+  if (kf_.size() < 100) return false;
+  kf_sigma_ = std::sqrt(s2 / static_cast<double>(kf_.size()));
   if (keep_fraction_ < 1.0) {
     // Only the samples with the strongest gradients carry the alignment: keep that fraction.
     std::vector<float> sorted = mag;
     const std::size_t k = static_cast<std::size_t>((1.0 - keep_fraction_) * static_cast<double>(sorted.size()));
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k), sorted.end());
     const float cut = sorted[k];
-    std::size_t w = 0;
-    for (std::size_t i = 0; i < kf_v_.size(); ++i) {
-      if (mag[i] < cut) continue;
-      kf_g_[w] = kf_g_[i];
-      kf_v_[w] = kf_v_[i];
-      kf_d_[w] = kf_d_[i];
-      ++w;
-    }
-    kf_g_.resize(w);
-    kf_v_.resize(w);
-    kf_d_.resize(w);
+    Samples kept;
+    for (std::size_t i = 0; i < kf_.size(); ++i)
+      if (mag[i] >= cut) kept.push(kf_.r[i], kf_.c[i], kf_.v[i], kf_.j0[i], kf_.j1[i], kf_.j2[i]);
+    kf_ = std::move(kept);
+  }
+  // The quarter with the strongest gradients, for the first iterations: most of the
+  // information (the weak gradients carry little), at a quarter of the cost.
+  kf_coarse_.clear();
+  if (kf_.size() >= 1600) {
+    mag.resize(kf_.size());
+    for (std::size_t i = 0; i < kf_.size(); ++i) mag[i] = kf_.j0[i] * kf_.j0[i] + kf_.j1[i] * kf_.j1[i];
+    std::vector<float> sorted = mag;
+    const std::size_t k = 3 * sorted.size() / 4;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k), sorted.end());
+    for (std::size_t i = 0; i < kf_.size(); ++i)
+      if (mag[i] >= sorted[k]) kf_coarse_.push(kf_.r[i], kf_.c[i], kf_.v[i], kf_.j0[i], kf_.j1[i], kf_.j2[i]);
   }
   return kf_sigma_ > 0.5;  // grey levels: above the sensor noise's share of a box-filtered view
 }
 
+namespace {
+
+// Four float lanes (GCC/Clang vector extension: one SSE or NEON register).
+using Lanes = float __attribute__((vector_size(16)));
+constexpr std::size_t kLanes = 4;
+
+inline Lanes load(const float* p) {
+  Lanes v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+}  // namespace
+
+void BevRegistration::accumulateNormal(const Samples& S, std::size_t n, Normal* ne) const {
+  constexpr std::size_t kBlock = 1024;  // float sums of at most this many samples
+  double s[9] = {};
+  for (std::size_t b0 = 0; b0 < n; b0 += kBlock) {
+    const std::size_t b1 = std::min(n, b0 + kBlock);
+    Lanes acc[9] = {};
+    std::size_t k = b0;
+    for (; k + kLanes <= b1; k += kLanes) {
+      const Lanes w = load(&wgt_[k]), j0 = load(&S.j0[k]), j1 = load(&S.j1[k]), j2 = load(&S.j2[k]);
+      const Lanes we = w * load(&err_[k]), wj0 = w * j0, wj1 = w * j1, wj2 = w * j2;
+      acc[0] += wj0 * j0;
+      acc[1] += wj0 * j1;
+      acc[2] += wj0 * j2;
+      acc[3] += wj1 * j1;
+      acc[4] += wj1 * j2;
+      acc[5] += wj2 * j2;
+      acc[6] += we * j0;
+      acc[7] += we * j1;
+      acc[8] += we * j2;
+    }
+    for (int q = 0; q < 9; ++q)
+      for (std::size_t l = 0; l < kLanes; ++l) s[q] += static_cast<double>(acc[q][l]);
+    for (; k < b1; ++k) {  // the last block's tail
+      const double w = wgt_[k], we = w * static_cast<double>(err_[k]);
+      const double j0 = S.j0[k], j1 = S.j1[k], j2 = S.j2[k];
+      s[0] += w * j0 * j0;
+      s[1] += w * j0 * j1;
+      s[2] += w * j0 * j2;
+      s[3] += w * j1 * j1;
+      s[4] += w * j1 * j2;
+      s[5] += w * j2 * j2;
+      s[6] += we * j0;
+      s[7] += we * j1;
+      s[8] += we * j2;
+    }
+  }
+  ne->H << s[0], s[1], s[2], s[1], s[3], s[4], s[2], s[4], s[5];
+  ne->g = Eigen::Vector3d(s[6], s[7], s[8]);
+}
+
 BevResult BevRegistration::align(const ImageViewU8& img, const SE2d& T_init, int iterations) {
   BevResult res;
-  if (kf_v_.empty()) {
+  if (kf_.size() == 0) {
     res.message = "no keyframe";
     return res;
   }
   warp(img, &cur_);
+  // Grid points not seen in the image read as NaN, so that a bilinear sample touching one is
+  // recognised by its value.
+  for (int r = 0; r < rows_; ++r) {
+    float* p = cur_.ptr<float>(r);
+    const std::uint8_t* ok = valid_.ptr<std::uint8_t>(r);
+    for (int c = 0; c < cols_; ++c)
+      if (!ok[c]) p[c] = std::numeric_limits<float>::quiet_NaN();
+  }
+  err_.resize(kf_.size());
+  wgt_.resize(kf_.size());
   SE2d T = T_init;
   double sigma = kf_sigma_;
-  Eigen::Matrix3d H = Eigen::Matrix3d::Identity();
-  int n_valid = 0, n_in = 0;
-  double sse_in = 0.0;
-  const double inv_res = 1.0 / res_;
+  Normal ne;
+  // Coarse to fine: the first iterations use the quarter of the samples with the strongest
+  // gradients (the same grid, so the same basin of convergence), the last ones all of them.
+  bool coarse = kf_coarse_.size() > 0;
   for (int it = 0; it < iterations; ++it) {
+    ne = Normal{};
+    const Samples& S = coarse ? kf_coarse_ : kf_;
+    const std::size_t n = S.size();
+    // Keyframe grid (r, c) -> current grid: g = (x_max - r res, y_max - c res) maps by T^-1
+    // to q, which sits at ((x_max - qx) / res, (y_max - qy) / res); affine in (r, c).
     const SE2d Ti = T.inverse();
     const Eigen::Matrix2d R = Ti.rotation();
     const Eigen::Vector2d t = Ti.translation();
-    H.setZero();
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
-    n_valid = n_in = 0;
-    sse_in = 0.0;
-    double sse = 0.0;
-    const double thr = 2.0 * sigma;
-    for (std::size_t k = 0; k < kf_g_.size(); ++k) {
-      const Eigen::Vector2d q = R * kf_g_[k] + t;
-      const double rr = (x_max_ - q.x()) * inv_res, cc = (y_max_ - q.y()) * inv_res;
-      if (!(rr >= 1.0 && cc >= 1.0 && rr < rows_ - 2.0 && cc < cols_ - 2.0)) continue;
-      const int r0 = static_cast<int>(rr), c0 = static_cast<int>(cc);
-      if (!valid_.at<std::uint8_t>(r0, c0) || !valid_.at<std::uint8_t>(r0 + 1, c0 + 1)) continue;
-      const float fr = static_cast<float>(rr - r0), fc = static_cast<float>(cc - c0);
-      const float* a = cur_.ptr<float>(r0) + c0;
-      const float* b = cur_.ptr<float>(r0 + 1) + c0;
-      const float top = a[0] + fc * (a[1] - a[0]);
-      const float bot = b[0] + fc * (b[1] - b[0]);
-      const double e = static_cast<double>(top + fr * (bot - top)) - static_cast<double>(kf_v_[k]);
-      // The current view's gradient at q, from the keyframe's at g (B_cur(q) = B_kf(T q)):
-      // grad_q = R_kf_cur^T grad_kf = R grad_kf, exact at the solution; the residual is exact,
-      // so the minimum is the same as with the current view's own gradients.
-      const Eigen::Vector2d dI = R * kf_d_[k];
-      // q(delta) = q - dt - dtheta perp(q): d r / d delta = -(dIx, dIy, -dIx qy + dIy qx).
-      const Eigen::Vector3d J(-dI.x(), -dI.y(), -(-dI.x() * q.y() + dI.y() * q.x()));
-      const double ae = std::abs(e);
-      const double w = ae <= thr ? 1.0 : thr / ae;
-      H += w * J * J.transpose();
-      g += w * J * e;
-      sse += e * e;
-      ++n_valid;
-      if (ae <= thr) {
-        ++n_in;
-        sse_in += e * e;
+    const double inv_res = 1.0 / res_;
+    const Eigen::Vector2d q0 = R * Eigen::Vector2d(x_max_, y_max_) + t;  // q of (r, c) = (0, 0)
+    const float rr0 = static_cast<float>((x_max_ - q0.x()) * inv_res);
+    const float cc0 = static_cast<float>((y_max_ - q0.y()) * inv_res);
+    // dq/dr = -res R e_x, dq/dc = -res R e_y; d rr = -dqx / res, d cc = -dqy / res.
+    const float rr_r = static_cast<float>(R(0, 0)), rr_c = static_cast<float>(R(0, 1));
+    const float cc_r = static_cast<float>(R(1, 0)), cc_c = static_cast<float>(R(1, 1));
+    const float rmax = static_cast<float>(rows_) - 2.0f, cmax = static_cast<float>(cols_) - 2.0f;
+    const float* cur = cur_.ptr<float>(0);
+    const std::size_t cur_stride = cur_.step1();
+    // Pass 1 (scalar: bilinear gathers): the residual of each sample and its Huber weight
+    // w = min(1, thr / |e|) (thr: 2 sigma of the last iteration); both 0 when not seen.
+    const float thr = static_cast<float>(2.0 * sigma);
+    double sse = 0.0, sse_in = 0.0;  // locals, kept in registers
+    int n_valid = 0, n_in = 0;
+    float* err = err_.data();
+    float* wgt = wgt_.data();
+    for (std::size_t k = 0; k < n; ++k) {
+      const float rr = rr0 + rr_r * S.r[k] + rr_c * S.c[k];
+      const float cc = cc0 + cc_r * S.r[k] + cc_c * S.c[k];
+      float e = 0.0f, w = 0.0f;
+      if (rr >= 1.0f && cc >= 1.0f && rr < rmax && cc < cmax) {
+        const int r0 = static_cast<int>(rr), c0 = static_cast<int>(cc);
+        const float fr = rr - static_cast<float>(r0), fc = cc - static_cast<float>(c0);
+        const float* a = cur + static_cast<std::size_t>(r0) * cur_stride + static_cast<std::size_t>(c0);
+        const float* b = a + cur_stride;
+        const float top = a[0] + fc * (a[1] - a[0]);
+        const float bot = b[0] + fc * (b[1] - b[0]);
+        const float v = top + fr * (bot - top) - S.v[k];
+        if (v == v) {  // NaN: touches a grid point outside the image
+          e = v;
+          const float ae = std::abs(e);
+          const double e2 = static_cast<double>(e * e);
+          ++n_valid;
+          sse += e2;
+          if (ae <= thr) {
+            w = 1.0f;
+            ++n_in;
+            sse_in += e2;
+          } else {
+            w = thr / ae;
+          }
+        }
       }
+      err[k] = e;
+      wgt[k] = w;
     }
-    if (n_valid < 100) {
+    ne.sse = sse;
+    ne.sse_in = sse_in;
+    ne.n_valid = n_valid;
+    ne.n_in = n_in;
+    // Pass 2 (vectorised): the weighted normal equations, in float lanes over blocks of
+    // samples, flushed to double.
+    accumulateNormal(S, n, &ne);
+    if (ne.n_valid < (coarse ? 25 : 100)) {
       res.message = "too little overlap with the keyframe";
       return res;
     }
-    sigma = std::max(0.5, std::sqrt(sse / n_valid));
-    const Eigen::Vector3d d = H.ldlt().solve(-g);
+    sigma = std::max(0.5, std::sqrt(ne.sse / ne.n_valid));
+    // B_kf(exp(delta) g) = B_cur(T^-1 g) to first order: J delta = e.
+    const Eigen::Vector3d d = ne.H.ldlt().solve(ne.g);
     if (!d.allFinite()) {
       res.message = "singular registration (no texture)";
       return res;
     }
-    T = T * SE2d(d.x(), d.y(), d.z());
-    if (d.head<2>().norm() < 2e-5 && std::abs(d.z()) < 2e-5) break;
+    // B_cur(T^-1 exp(-delta) g') = B_kf(g'): T <- exp(delta) T.
+    T = SE2d(d.x(), d.y(), d.z()) * T;
+    // Converged when the step is small against the estimate's own standard deviation (the
+    // residual's rms times sqrt(H^-1)): a fifth of it for the final estimate, one for the coarse
+    // stage (whose answer the fine stage refines); or below 20 um and 20 urad in any case.
+    const Eigen::Vector3d sd = (ne.H.inverse().diagonal() * (sigma * sigma)).cwiseSqrt();
+    const double tol = coarse ? 1.0 : 0.2;
+    const bool small = (d.array().abs() < tol * sd.array()).all() ||
+                       (d.head<2>().norm() < 2e-5 && std::abs(d.z()) < 2e-5);
+    if (coarse) {
+      if (small) coarse = false;  // coarse stage converged
+    } else if (small) {
+      break;
+    }
+  }
+  if (coarse) {  // the iterations ended in the coarse stage
+    res.message = "bird's-eye registration did not converge";
+    return res;
   }
   res.ok = true;
   res.T_kf_cur = T;
-  res.pixels_valid = n_valid;
-  res.pixels_used = n_in;
-  res.rms = n_in > 0 ? std::sqrt(sse_in / n_in) : 0.0;
-  res.overlap = static_cast<double>(n_valid) / static_cast<double>(kf_g_.size());
-  // Neighbouring samples are correlated (bilinear sampling, box filter): inflate by 4.
-  res.covariance = H.inverse() * (4.0 * res.rms * res.rms);
-  res.quality = std::clamp(res.overlap * n_in / std::max(1, n_valid), 0.0, 1.0);
+  res.pixels_valid = ne.n_valid;
+  res.pixels_used = ne.n_in;
+  res.rms = ne.n_in > 0 ? std::sqrt(ne.sse_in / ne.n_in) : 0.0;
+  res.overlap = static_cast<double>(ne.n_valid) / static_cast<double>(kf_.size());
+  // Neighbouring samples are correlated (bilinear sampling, box filter): inflate by 4. The
+  // normal equations are of a left perturbation exp(delta) T; the covariance is given of the
+  // right one, T exp(d), d = Ad(T^-1) delta.
+  const SE2d Ti = T.inverse();
+  Eigen::Matrix3d A = Eigen::Matrix3d::Identity();
+  A.topLeftCorner<2, 2>() = Ti.rotation();
+  A(0, 2) = Ti.translation().y();
+  A(1, 2) = -Ti.translation().x();
+  res.covariance = A * ne.H.inverse() * A.transpose() * (4.0 * res.rms * res.rms);
+  res.quality = std::clamp(res.overlap * ne.n_in / std::max(1, ne.n_valid), 0.0, 1.0);
   return res;
 }
 

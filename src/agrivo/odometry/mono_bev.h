@@ -7,12 +7,17 @@
 // (precomputed pixel maps: one bilinear remap per frame, in floating point, of the image
 // low-passed against aliasing) and high-pass filtered (minus a box mean of highpass_m), which
 // removes vignetting, exposure and soft shading. The current view is aligned to the keyframe's
-// by Gauss-Newton on the SE(2) pose T_kf_cur:
+// by inverse-compositional Gauss-Newton on the SE(2) pose T_kf_cur:
 //   r(g) = B_cur(T_kf_cur^-1 g) - B_kf(g)  for the keyframe grid points g,
-// with Huber weights (threshold 2 sigma of the residuals) and T <- T exp(delta). The Jacobians
-// use the keyframe's gradients rotated into the current view (exact at the solution; the
-// residual is exact, so the minimum is that of the current view's own gradients): one bilinear
-// sample per point and iteration. Only the samples with the strongest gradients may be kept
+// with Huber weights (threshold 2 sigma of the residuals) and T <- exp(delta) T, where delta
+// moves the keyframe's points: the Jacobian J = grad B_kf(g) d(exp(delta) g)/d delta is the
+// keyframe's own and constant, so an iteration costs one bilinear sample of the current view
+// and a weighted sum per point (the residual is exact, so the minimum is the same as with the
+// current view's gradients). The gradients are Sobel's, which leave the sample's own noise out
+// and keep the Jacobian's noise low (a noisy Jacobian shortens every step). Coarse to fine over
+// the same grid: the first iterations use the quarter of the samples with the strongest
+// gradients, the last ones all; converged when the step is a fraction of the estimate's own
+// standard deviation. Only the samples with the strongest gradients may be kept
 // (keep_fraction).
 
 #include <Eigen/Core>
@@ -59,9 +64,29 @@ class BevRegistration {
   cv::Mat mapx_, mapy_;  ///< CV_32F image pixel of each grid point (relative to src_roi_)
   cv::Mat valid_;        ///< CV_8U grid point visible
   cv::Mat cur_;
-  std::vector<Eigen::Vector2d> kf_g_;  ///< ground points of the keyframe samples
-  std::vector<float> kf_v_;            ///< their high-passed values
-  std::vector<Eigen::Vector2d> kf_d_;  ///< their gradients on the ground (grey levels / m)
+  /// The keyframe's samples, structure of arrays: grid row and column, high-passed value, and
+  /// the residual's Jacobian (inverse compositional, constant) in (x, y, theta).
+  struct Samples {
+    std::vector<float> r, c, v, j0, j1, j2;
+    std::size_t size() const { return v.size(); }
+    void clear() { *this = Samples{}; }
+    void push(float r_, float c_, float v_, float a, float b, float t) {
+      r.push_back(r_), c.push_back(c_), v.push_back(v_), j0.push_back(a), j1.push_back(b), j2.push_back(t);
+    }
+  };
+  /// Sums of one Gauss-Newton iteration.
+  struct Normal {
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    double sse = 0.0, sse_in = 0.0;
+    int n_valid = 0, n_in = 0;
+  };
+  /// H and g over samples [0, n) of S, from err_ and wgt_.
+  void accumulateNormal(const Samples& S, std::size_t n, Normal* ne) const;
+
+  Samples kf_;
+  Samples kf_coarse_;             ///< the quarter with the strongest gradients (coarse stage)
+  std::vector<float> err_, wgt_;  ///< residuals and weights of one iteration (0: not seen)
   double keep_fraction_ = 1.0;         ///< fraction of the samples kept (strongest gradients)
   double prefilter_sigma_ = 1.0;       ///< Gaussian low-pass of the image before sampling (px)
   cv::Rect src_roi_;                   ///< image rectangle that the maps sample
