@@ -72,6 +72,7 @@ const std::vector<Field>& fields() {
       {"bev_iterations", &O::bev_iterations, "Gauss-Newton iterations of the registration"},
       {"bev_keyframe_distance_m", &O::bev_keyframe_distance_m, "new bird's-eye keyframe after this distance (m)"},
       {"bev_keyframe_angle_rad", &O::bev_keyframe_angle_rad, "... or this turn (rad)"},
+      {"bev_corner_check_keyframes", &O::bev_corner_check_keyframes, "bird's-eye keyframes: look for corners on every this many"},
       {"keyframe_min_fraction", &O::keyframe_min_fraction, "new keyframe below this inlier fraction"},
       {"keyframe_min_inliers", &O::keyframe_min_inliers, "new keyframe below this many inliers"},
       {"predict_motion", &O::predict_motion, "constant-velocity prediction from the stamps"},

@@ -68,26 +68,28 @@ void BevRegistration::configure(const Camera& cam, const SE3d& T_BS, double leng
   mapy_ -= static_cast<float>(y0);
 }
 
-void BevRegistration::warp(const ImageViewU8& img, cv::Mat* out) const {
+void BevRegistration::warp(const ImageViewU8& img, cv::Mat* out) {
   const cv::Mat full(img.height, img.width, CV_8U, const_cast<std::uint8_t*>(img.data),
                      static_cast<std::size_t>(img.stride_bytes));
   // Only the image rectangle that the grid samples (with the filter's margin): converted to
   // float (no 8-bit rounding of the samples, which matters on weak texture) and low-passed
   // against aliasing (the grid samples the near ground more coarsely than the image does).
-  cv::Mat f, w, mean;
-  full(src_roi_).convertTo(f, CV_32F);
+  // The buffers are members: reused from frame to frame, no allocation (and page faults).
+  full(src_roi_).convertTo(roi_f_, CV_32F);
   if (prefilter_sigma_ > 0.0) {
     const int k = 2 * static_cast<int>(std::ceil(2.0 * prefilter_sigma_)) + 1;
-    cv::GaussianBlur(f, f, cv::Size(k, k), prefilter_sigma_, prefilter_sigma_, cv::BORDER_REFLECT);
+    cv::GaussianBlur(roi_f_, roi_blur_, cv::Size(k, k), prefilter_sigma_, prefilter_sigma_, cv::BORDER_REFLECT);
+  } else {
+    roi_f_.copyTo(roi_blur_);
   }
-  cv::remap(f, w, mapx_, mapy_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-  cv::blur(w, mean, cv::Size(box_, box_), cv::Point(-1, -1), cv::BORDER_REFLECT);
-  *out = w - mean;
+  cv::remap(roi_blur_, bev_, mapx_, mapy_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  cv::blur(bev_, bev_mean_, cv::Size(box_, box_), cv::Point(-1, -1), cv::BORDER_REFLECT);
+  cv::subtract(bev_, bev_mean_, *out);
 }
 
 bool BevRegistration::setKeyframe(const ImageViewU8& img) {
   if (!configured()) return false;
-  cv::Mat kf;
+  cv::Mat& kf = kf_bev_;
   warp(img, &kf);
   kf_.clear();
   double s2 = 0.0;
@@ -145,13 +147,16 @@ bool BevRegistration::setKeyframe(const ImageViewU8& img) {
     for (std::size_t i = 0; i < kf_.size(); ++i)
       if (mag[i] >= sorted[k]) kf_coarse_.push(kf_.r[i], kf_.c[i], kf_.v[i], kf_.j0[i], kf_.j1[i], kf_.j2[i]);
   }
+  kf_.pad();
+  kf_coarse_.pad();
   return kf_sigma_ > 0.5;  // grey levels: above the sensor noise's share of a box-filtered view
 }
 
 namespace {
 
-// Four float lanes (GCC/Clang vector extension: one SSE or NEON register).
+// Four lanes (GCC/Clang vector extension: one SSE or NEON register).
 using Lanes = float __attribute__((vector_size(16)));
+using LanesI = std::int32_t __attribute__((vector_size(16)));
 constexpr std::size_t kLanes = 4;
 
 inline Lanes load(const float* p) {
@@ -160,46 +165,75 @@ inline Lanes load(const float* p) {
   return v;
 }
 
+inline double sum(const Lanes& v) {
+  return static_cast<double>(v[0]) + static_cast<double>(v[1]) + static_cast<double>(v[2]) + static_cast<double>(v[3]);
+}
+
 }  // namespace
 
-void BevRegistration::accumulateNormal(const Samples& S, std::size_t n, Normal* ne) const {
+void BevRegistration::accumulate(const Samples& S, const float (&a)[6], float thr, Normal* ne) const {
+  const float* cur = cur_.ptr<float>(0);
+  const auto stride = static_cast<std::int32_t>(cur_.step1());
+  const float rmax = static_cast<float>(rows_) - 2.0f, cmax = static_cast<float>(cols_) - 2.0f;
+  const Lanes zero = {0, 0, 0, 0}, one = {1, 1, 1, 1};
+  const Lanes vthr = zero + thr;
   constexpr std::size_t kBlock = 1024;  // float sums of at most this many samples
-  double s[9] = {};
+  double s[13] = {};
+  const std::size_t n = S.size();  // a multiple of kLanes (padded)
   for (std::size_t b0 = 0; b0 < n; b0 += kBlock) {
     const std::size_t b1 = std::min(n, b0 + kBlock);
-    Lanes acc[9] = {};
-    std::size_t k = b0;
-    for (; k + kLanes <= b1; k += kLanes) {
-      const Lanes w = load(&wgt_[k]), j0 = load(&S.j0[k]), j1 = load(&S.j1[k]), j2 = load(&S.j2[k]);
-      const Lanes we = w * load(&err_[k]), wj0 = w * j0, wj1 = w * j1, wj2 = w * j2;
+    Lanes acc[13] = {};
+    for (std::size_t k = b0; k < b1; k += kLanes) {
+      // Where the keyframe's sample lies in the current grid (affine in its row and column).
+      const Lanes r = load(&S.r[k]), c = load(&S.c[k]);
+      Lanes rr = a[0] + a[1] * r + a[2] * c;
+      Lanes cc = a[3] + a[4] * r + a[5] * c;
+      const LanesI inside = (rr >= 1.0f) & (cc >= 1.0f) & (rr < rmax) & (cc < cmax);
+      rr = inside ? rr : one;
+      cc = inside ? cc : one;
+      const LanesI r0 = __builtin_convertvector(rr, LanesI), c0 = __builtin_convertvector(cc, LanesI);
+      const Lanes fr = rr - __builtin_convertvector(r0, Lanes), fc = cc - __builtin_convertvector(c0, Lanes);
+      const LanesI idx = r0 * stride + c0;
+      Lanes p00, p01, p10, p11;  // the bilinear cell's corners: gathered
+      for (std::size_t l = 0; l < kLanes; ++l) {
+        const float* q = cur + idx[l];
+        p00[l] = q[0];
+        p01[l] = q[1];
+        p10[l] = q[stride];
+        p11[l] = q[stride + 1];
+      }
+      const Lanes top = p00 + fc * (p01 - p00), bot = p10 + fc * (p11 - p10);
+      Lanes e = top + fr * (bot - top) - load(&S.v[k]);
+      // Seen: inside the grid and not touching a grid point outside the image (NaN).
+      const LanesI seen = inside & (e == e);
+      e = seen ? e : zero;
+      const Lanes ae = e < zero ? -e : e;
+      const Lanes w = seen ? vthr / (ae > vthr ? ae : vthr) : zero;
+      const Lanes inl = (seen & (ae <= vthr)) ? one : zero;
+      const Lanes j0 = load(&S.j0[k]), j1 = load(&S.j1[k]), j2 = load(&S.j2[k]);
+      const Lanes we = w * e, wj0 = w * j0, wj1 = w * j1, e2 = e * e;
       acc[0] += wj0 * j0;
       acc[1] += wj0 * j1;
       acc[2] += wj0 * j2;
       acc[3] += wj1 * j1;
       acc[4] += wj1 * j2;
-      acc[5] += wj2 * j2;
+      acc[5] += w * j2 * j2;
       acc[6] += we * j0;
       acc[7] += we * j1;
       acc[8] += we * j2;
+      acc[9] += e2;
+      acc[10] += inl * e2;
+      acc[11] += seen ? one : zero;
+      acc[12] += inl;
     }
-    for (int q = 0; q < 9; ++q)
-      for (std::size_t l = 0; l < kLanes; ++l) s[q] += static_cast<double>(acc[q][l]);
-    for (; k < b1; ++k) {  // the last block's tail
-      const double w = wgt_[k], we = w * static_cast<double>(err_[k]);
-      const double j0 = S.j0[k], j1 = S.j1[k], j2 = S.j2[k];
-      s[0] += w * j0 * j0;
-      s[1] += w * j0 * j1;
-      s[2] += w * j0 * j2;
-      s[3] += w * j1 * j1;
-      s[4] += w * j1 * j2;
-      s[5] += w * j2 * j2;
-      s[6] += we * j0;
-      s[7] += we * j1;
-      s[8] += we * j2;
-    }
+    for (int q = 0; q < 13; ++q) s[q] += sum(acc[q]);
   }
   ne->H << s[0], s[1], s[2], s[1], s[3], s[4], s[2], s[4], s[5];
   ne->g = Eigen::Vector3d(s[6], s[7], s[8]);
+  ne->sse = s[9];
+  ne->sse_in = s[10];
+  ne->n_valid = static_cast<int>(std::lround(s[11]));  // exact: integers, below 2^24 a lane
+  ne->n_in = static_cast<int>(std::lround(s[12]));
 }
 
 BevResult BevRegistration::align(const ImageViewU8& img, const SE2d& T_init, int iterations) {
@@ -217,8 +251,6 @@ BevResult BevRegistration::align(const ImageViewU8& img, const SE2d& T_init, int
     for (int c = 0; c < cols_; ++c)
       if (!ok[c]) p[c] = std::numeric_limits<float>::quiet_NaN();
   }
-  err_.resize(kf_.size());
-  wgt_.resize(kf_.size());
   SE2d T = T_init;
   double sigma = kf_sigma_;
   Normal ne;
@@ -228,7 +260,6 @@ BevResult BevRegistration::align(const ImageViewU8& img, const SE2d& T_init, int
   for (int it = 0; it < iterations; ++it) {
     ne = Normal{};
     const Samples& S = coarse ? kf_coarse_ : kf_;
-    const std::size_t n = S.size();
     // Keyframe grid (r, c) -> current grid: g = (x_max - r res, y_max - c res) maps by T^-1
     // to q, which sits at ((x_max - qx) / res, (y_max - qy) / res); affine in (r, c).
     const SE2d Ti = T.inverse();
@@ -241,53 +272,10 @@ BevResult BevRegistration::align(const ImageViewU8& img, const SE2d& T_init, int
     // dq/dr = -res R e_x, dq/dc = -res R e_y; d rr = -dqx / res, d cc = -dqy / res.
     const float rr_r = static_cast<float>(R(0, 0)), rr_c = static_cast<float>(R(0, 1));
     const float cc_r = static_cast<float>(R(1, 0)), cc_c = static_cast<float>(R(1, 1));
-    const float rmax = static_cast<float>(rows_) - 2.0f, cmax = static_cast<float>(cols_) - 2.0f;
-    const float* cur = cur_.ptr<float>(0);
-    const std::size_t cur_stride = cur_.step1();
-    // Pass 1 (scalar: bilinear gathers): the residual of each sample and its Huber weight
-    // w = min(1, thr / |e|) (thr: 2 sigma of the last iteration); both 0 when not seen.
-    const float thr = static_cast<float>(2.0 * sigma);
-    double sse = 0.0, sse_in = 0.0;  // locals, kept in registers
-    int n_valid = 0, n_in = 0;
-    float* err = err_.data();
-    float* wgt = wgt_.data();
-    for (std::size_t k = 0; k < n; ++k) {
-      const float rr = rr0 + rr_r * S.r[k] + rr_c * S.c[k];
-      const float cc = cc0 + cc_r * S.r[k] + cc_c * S.c[k];
-      float e = 0.0f, w = 0.0f;
-      if (rr >= 1.0f && cc >= 1.0f && rr < rmax && cc < cmax) {
-        const int r0 = static_cast<int>(rr), c0 = static_cast<int>(cc);
-        const float fr = rr - static_cast<float>(r0), fc = cc - static_cast<float>(c0);
-        const float* a = cur + static_cast<std::size_t>(r0) * cur_stride + static_cast<std::size_t>(c0);
-        const float* b = a + cur_stride;
-        const float top = a[0] + fc * (a[1] - a[0]);
-        const float bot = b[0] + fc * (b[1] - b[0]);
-        const float v = top + fr * (bot - top) - S.v[k];
-        if (v == v) {  // NaN: touches a grid point outside the image
-          e = v;
-          const float ae = std::abs(e);
-          const double e2 = static_cast<double>(e * e);
-          ++n_valid;
-          sse += e2;
-          if (ae <= thr) {
-            w = 1.0f;
-            ++n_in;
-            sse_in += e2;
-          } else {
-            w = thr / ae;
-          }
-        }
-      }
-      err[k] = e;
-      wgt[k] = w;
-    }
-    ne.sse = sse;
-    ne.sse_in = sse_in;
-    ne.n_valid = n_valid;
-    ne.n_in = n_in;
-    // Pass 2 (vectorised): the weighted normal equations, in float lanes over blocks of
-    // samples, flushed to double.
-    accumulateNormal(S, n, &ne);
+    // The residual of each sample and its Huber weight w = min(1, thr / |e|) (thr: 2 sigma of
+    // the last iteration), summed into the normal equations.
+    const float affine[6] = {rr0, rr_r, rr_c, cc0, cc_r, cc_c};
+    accumulate(S, affine, static_cast<float>(2.0 * sigma), &ne);
     if (ne.n_valid < (coarse ? 25 : 100)) {
       res.message = "too little overlap with the keyframe";
       return res;
@@ -323,7 +311,7 @@ BevResult BevRegistration::align(const ImageViewU8& img, const SE2d& T_init, int
   res.pixels_valid = ne.n_valid;
   res.pixels_used = ne.n_in;
   res.rms = ne.n_in > 0 ? std::sqrt(ne.sse_in / ne.n_in) : 0.0;
-  res.overlap = static_cast<double>(ne.n_valid) / static_cast<double>(kf_.size());
+  res.overlap = static_cast<double>(ne.n_valid) / static_cast<double>(kf_.count);
   // Neighbouring samples are correlated (bilinear sampling, box filter): inflate by 4. The
   // normal equations are of a left perturbation exp(delta) T; the covariance is given of the
   // right one, T exp(d), d = Ad(T^-1) delta.

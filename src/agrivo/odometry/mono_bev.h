@@ -57,21 +57,28 @@ class BevRegistration {
   BevResult align(const ImageViewU8& img, const SE2d& T_init, int iterations);
 
  private:
-  void warp(const ImageViewU8& img, cv::Mat* out) const;
+  void warp(const ImageViewU8& img, cv::Mat* out);
 
   int rows_ = 0, cols_ = 0;
   double res_ = 0.01, x_max_ = 0.0, y_max_ = 0.0;
   cv::Mat mapx_, mapy_;  ///< CV_32F image pixel of each grid point (relative to src_roi_)
   cv::Mat valid_;        ///< CV_8U grid point visible
   cv::Mat cur_;
+  cv::Mat roi_f_, roi_blur_, bev_, bev_mean_, kf_bev_;  ///< warp buffers (reused)
   /// The keyframe's samples, structure of arrays: grid row and column, high-passed value, and
   /// the residual's Jacobian (inverse compositional, constant) in (x, y, theta).
   struct Samples {
     std::vector<float> r, c, v, j0, j1, j2;
+    std::size_t count = 0;  ///< samples before the padding
     std::size_t size() const { return v.size(); }
     void clear() { *this = Samples{}; }
     void push(float r_, float c_, float v_, float a, float b, float t) {
       r.push_back(r_), c.push_back(c_), v.push_back(v_), j0.push_back(a), j1.push_back(b), j2.push_back(t);
+    }
+    /// Pads to a multiple of 4 (the vector lanes) with samples outside any grid.
+    void pad() {
+      count = size();
+      while (size() % 4 != 0) push(-1e4f, -1e4f, 0.0f, 0.0f, 0.0f, 0.0f);
     }
   };
   /// Sums of one Gauss-Newton iteration.
@@ -81,12 +88,12 @@ class BevRegistration {
     double sse = 0.0, sse_in = 0.0;
     int n_valid = 0, n_in = 0;
   };
-  /// H and g over samples [0, n) of S, from err_ and wgt_.
-  void accumulateNormal(const Samples& S, std::size_t n, Normal* ne) const;
+  /// One iteration's normal equations over the samples S, which lie at rows a0 + a1 r + a2 c
+  /// and columns a3 + a4 r + a5 c of the current grid; Huber threshold thr.
+  void accumulate(const Samples& S, const float (&a)[6], float thr, Normal* ne) const;
 
   Samples kf_;
   Samples kf_coarse_;             ///< the quarter with the strongest gradients (coarse stage)
-  std::vector<float> err_, wgt_;  ///< residuals and weights of one iteration (0: not seen)
   double keep_fraction_ = 1.0;         ///< fraction of the samples kept (strongest gradients)
   double prefilter_sigma_ = 1.0;       ///< Gaussian low-pass of the image before sampling (px)
   cv::Rect src_roi_;                   ///< image rectangle that the maps sample

@@ -115,6 +115,7 @@ bool MonoGroundOptions::isValid(std::string* why) const {
     return bad("bev_keyframe_distance_m must be positive");
   if (!(bev_keyframe_angle_rad > 0.0) || !finite(bev_keyframe_angle_rad))
     return bad("bev_keyframe_angle_rad must be positive");
+  if (bev_corner_check_keyframes < 1) return bad("bev_corner_check_keyframes must be >= 1");
   if (!(keyframe_min_fraction >= 0.0 && keyframe_min_fraction <= 1.0))
     return bad("keyframe_min_fraction must be in [0, 1]");
   if (keyframe_min_inliers < min_inliers)
@@ -263,6 +264,7 @@ struct MonoGroundOdometer::Impl {
   std::size_t kf_initial = 0;    ///< features detected on the keyframe
   std::size_t kf_reference = 0;  ///< inliers on the first frame tracked against it
   bool bev_mode = false;         ///< this keyframe is tracked by bird's-eye registration
+  int bev_unchecked = 0;         ///< bird's-eye keyframes made since corners were last looked for
   bool dense_grid = false;       ///< keyframes use the dense grid (much of the view off-ground)
   mono::BevRegistration bev;     ///< bird's-eye view of the ground (texture-poor ground)
   cv::Mat eig;  ///< scratch for corner responses
@@ -323,6 +325,7 @@ struct MonoGroundOdometer::Impl {
     T_kf_last = SE2d();
     kf_reference = 0;
     bev_mode = false;
+    bev_unchecked = 0;
     dense_grid = false;
     pose_W_V_pending_kf_ = false;
   }
@@ -658,6 +661,13 @@ struct MonoGroundOdometer::Impl {
 
   void makeKeyframe(const ImageViewU8& img) {
     kf.clear();
+    // On texture-poor ground, corners are looked for only every bev_corner_check_keyframes
+    // bird's-eye keyframes (the detection costs more than the registration of ~10 frames).
+    if (bev_mode && ++bev_unchecked < opt.bev_corner_check_keyframes && bev.setKeyframe(img)) {
+      keyframeMade(0);
+      return;
+    }
+    bev_unchecked = 0;
     const SE3d T_GS = attitudeMount(T_BS, roll, pitch);
     const int half = opt.patch_px / 2 + 1;
     const int border = std::max(half + 1, static_cast<int>(std::lround(opt.border_px * sx)));
@@ -707,14 +717,20 @@ struct MonoGroundOdometer::Impl {
         kf.push_back(std::move(f));
       }
     }
-    kf_initial = kf.size();
-    kf_reference = 0;
+    const std::size_t corners = kf.size();
     bev_mode = false;
     if (opt.bev_enabled && static_cast<int>(kf.size()) < opt.bev_below_features) {
       // Too few corners (sand, concrete): register the ground region directly instead.
       bev_mode = bev.setKeyframe(img);
       if (bev_mode) kf.clear();
     }
+    keyframeMade(corners);
+  }
+
+  /// The new keyframe's bookkeeping (features: corners detected on it).
+  void keyframeMade(std::size_t features) {
+    kf_initial = features;
+    kf_reference = 0;
     pose_W_kf = pose_W_V;
     kf_roll = roll;
     kf_pitch = pitch;

@@ -198,6 +198,10 @@ struct MonoGroundOptions {
   double bev_keyframe_distance_m = 0.15;
   /// ... or this turn (rad). Default 0.17 (10 deg).
   double bev_keyframe_angle_rad = 0.17;
+  /// While the ground is registered bird's-eye, corners are looked for again (to go back to
+  /// feature tracking where the texture allows) on every this many keyframes (1: on each).
+  /// Default 4: the corner detection costs more than ten frames' registrations.
+  int bev_corner_check_keyframes = 4;
 
   // ---- keyframe method: keyframes and prediction ----
   /// A new keyframe is taken when fewer than this fraction of its features are still inliers
