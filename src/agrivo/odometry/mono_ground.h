@@ -190,8 +190,10 @@ struct MonoGroundOptions {
   /// (near ground) and against sensor noise. Default 1.
   double bev_prefilter_sigma_px = 1.0;
   /// Fraction of the keyframe's bird's-eye samples used in the registration: those with the
-  /// strongest gradients (flat samples carry no information on the motion). Default 1.
-  double bev_keep_fraction = 1.0;
+  /// strongest gradients (flat samples carry little information on the motion: for gradients
+  /// of random texture, the strongest 30 % carry about two thirds of it). Default 0.3 (3.3x
+  /// faster than 1; on concrete and sand as accurate, within the spread over scenario seeds).
+  double bev_keep_fraction = 0.3;
   /// Gauss-Newton iterations of the SE(2) registration at most. Default 10.
   int bev_iterations = 10;
   /// A new bird's-eye keyframe after this distance (m) ... Default 0.15.
