@@ -1,7 +1,10 @@
 #include "agrivo/odometry/mono_patch.h"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 namespace agrivo::mono {
 
@@ -10,37 +13,49 @@ bool makeTemplate(const ImageViewU8& img, int u, int v, int half, PatchTemplate*
       v + half + 1 >= img.height)
     return false;
   const int side = 2 * half + 1;
+  const int stride = (side + 3) / 4 * 4;
   const std::size_t n = static_cast<std::size_t>(side * side);
+  const std::size_t padded = static_cast<std::size_t>(side * stride);
   t->half = half;
-  t->value.resize(n);
-  t->gx.resize(n);
-  t->gy.resize(n);
+  t->stride = stride;
+  t->value.assign(padded, 0.0f);
+  t->gx.assign(padded, 0.0f);
+  t->gy.assign(padded, 0.0f);
+  t->mask.assign(padded, 0.0f);
   double mean = 0.0;
-  std::size_t k = 0;
   for (int j = -half; j <= half; ++j) {
     const std::uint8_t* r = img.row(v + j);
     const std::uint8_t* ru = img.row(v + j - 1);
     const std::uint8_t* rd = img.row(v + j + 1);
-    for (int i = -half; i <= half; ++i, ++k) {
+    for (int i = -half; i <= half; ++i) {
+      const std::size_t k = static_cast<std::size_t>((j + half) * stride + i + half);
       const int x = u + i;
       t->value[k] = r[x];
       t->gx[k] = 0.5f * (static_cast<float>(r[x + 1]) - static_cast<float>(r[x - 1]));
       t->gy[k] = 0.5f * (static_cast<float>(rd[x]) - static_cast<float>(ru[x]));
+      t->mask[k] = 1.0f;
       mean += r[x];
     }
   }
   mean /= static_cast<double>(n);
   double var = 0.0;
   Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
-  for (k = 0; k < n; ++k) {
+  t->sum_gx = t->sum_gy = t->sum_gx_t = t->sum_gy_t = 0.0;
+  for (std::size_t k = 0; k < padded; ++k) {
+    if (t->mask[k] == 0.0f) continue;
     t->value[k] -= static_cast<float>(mean);
-    var += static_cast<double>(t->value[k] * t->value[k]);
-    const double gx = t->gx[k], gy = t->gy[k];
+    const double T = t->value[k], gx = t->gx[k], gy = t->gy[k];
+    var += T * T;
     H(0, 0) += gx * gx;
     H(0, 1) += gx * gy;
     H(1, 1) += gy * gy;
+    t->sum_gx += gx;
+    t->sum_gy += gy;
+    t->sum_gx_t += gx * T;
+    t->sum_gy_t += gy * T;
   }
   H(1, 0) = H(0, 1);
+  t->sum_t2 = var;
   t->spread = std::sqrt(var / static_cast<double>(n));
   const double det = H.determinant();
   if (!(det > 1e-6 * H.trace() * H.trace()) || t->spread < 0.5) return false;
@@ -49,54 +64,88 @@ bool makeTemplate(const ImageViewU8& img, int u, int v, int half, PatchTemplate*
   return true;
 }
 
+namespace {
+
+// Four lanes (GCC/Clang vector extension: one SSE or NEON register).
+using Lanes = float __attribute__((vector_size(16)));
+using LanesI = std::int32_t __attribute__((vector_size(16)));
+
+inline Lanes load(const float* p) {
+  Lanes v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+inline double sum(const Lanes& v) {
+  return static_cast<double>(v[0]) + static_cast<double>(v[1]) + static_cast<double>(v[2]) + static_cast<double>(v[3]);
+}
+
+}  // namespace
+
 std::optional<double> trackPatch(const ImageViewU8& img, const PatchTemplate& t,
                                  const Eigen::Matrix2d& A, Eigen::Vector2d* c, int max_iterations,
                                  double epsilon_px) {
   const int h = t.half;
   const int side = 2 * h + 1;
-  const std::size_t n = static_cast<std::size_t>(side * side);
-  thread_local std::vector<float> sample;
-  sample.resize(n);
+  const double n = static_cast<double>(side * side);
   const Eigen::Vector2d start = *c;
   const double reach = h * (std::abs(A(0, 0)) + std::abs(A(0, 1)) + std::abs(A(1, 0)) + std::abs(A(1, 1)));
+  // The padding lanes (offsets beyond h) must sample inside the image too: one more column.
+  const double reach_pad = reach + (t.stride - side) * (std::abs(A(0, 0)) + std::abs(A(1, 0)));
+  const auto stride_px = static_cast<std::int32_t>(img.stride_bytes);
+  const float a00 = static_cast<float>(A(0, 0)), a10 = static_cast<float>(A(1, 0));
+  const Lanes lane = {0.0f, 1.0f, 2.0f, 3.0f};
   double rms = 0.0;
   for (int it = 0; it < max_iterations; ++it) {
     const double cx = c->x(), cy = c->y();
-    if (cx - reach < 0.0 || cy - reach < 0.0 || cx + reach >= img.width - 1.0 ||
-        cy + reach >= img.height - 1.0)
+    if (cx - reach_pad < 0.0 || cy - reach_pad < 0.0 || cx + reach_pad >= img.width - 1.0 ||
+        cy + reach_pad >= img.height - 1.0)
       return std::nullopt;
-    // Sample I(c + A o) bilinearly.
-    double sum = 0.0, sum2 = 0.0;
-    std::size_t k = 0;
+    // One pass over I(c + A o), bilinear: sums of s, s^2, gx s, gy s and T s.
+    Lanes ss = {}, ss2 = {}, sgx = {}, sgy = {}, sts = {};
     for (int j = -h; j <= h; ++j) {
-      double x = cx + A(0, 0) * (-h) + A(0, 1) * j;
-      double y = cy + A(1, 0) * (-h) + A(1, 1) * j;
-      for (int i = -h; i <= h; ++i, ++k, x += A(0, 0), y += A(1, 0)) {
-        const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-        const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-        const std::uint8_t* r0 = img.row(y0) + x0;
-        const std::uint8_t* r1 = img.row(y0 + 1) + x0;
-        const float top = static_cast<float>(r0[0]) + fx * (static_cast<float>(r0[1]) - static_cast<float>(r0[0]));
-        const float bot = static_cast<float>(r1[0]) + fx * (static_cast<float>(r1[1]) - static_cast<float>(r1[0]));
-        const float s = top + fy * (bot - top);
-        sample[k] = s;
-        sum += static_cast<double>(s);
-        sum2 += static_cast<double>(s * s);
+      const float x_row = static_cast<float>(cx + A(0, 0) * (-h) + A(0, 1) * j);
+      const float y_row = static_cast<float>(cy + A(1, 0) * (-h) + A(1, 1) * j);
+      const std::size_t row = static_cast<std::size_t>((j + h) * t.stride);
+      for (int i = 0; i < t.stride; i += 4) {
+        const Lanes o = lane + static_cast<float>(i);
+        const Lanes x = x_row + a00 * o, y = y_row + a10 * o;
+        const LanesI x0 = __builtin_convertvector(x, LanesI), y0 = __builtin_convertvector(y, LanesI);
+        const Lanes fx = x - __builtin_convertvector(x0, Lanes), fy = y - __builtin_convertvector(y0, Lanes);
+        const LanesI idx = y0 * stride_px + x0;
+        // Gather the cells' corners as integers, convert them four at a time.
+        alignas(16) std::int32_t g[4][4];
+        for (int l = 0; l < 4; ++l) {
+          const std::uint8_t* q = img.data + idx[l];
+          g[0][l] = q[0];
+          g[1][l] = q[1];
+          g[2][l] = q[stride_px];
+          g[3][l] = q[stride_px + 1];
+        }
+        LanesI gi[4];
+        std::memcpy(gi, g, sizeof g);
+        const Lanes p00 = __builtin_convertvector(gi[0], Lanes), p01 = __builtin_convertvector(gi[1], Lanes);
+        const Lanes p10 = __builtin_convertvector(gi[2], Lanes), p11 = __builtin_convertvector(gi[3], Lanes);
+        const Lanes top = p00 + fx * (p01 - p00), bot = p10 + fx * (p11 - p10);
+        const std::size_t k = row + static_cast<std::size_t>(i);
+        const Lanes s = (top + fy * (bot - top)) * load(&t.mask[k]);
+        ss += s;
+        ss2 += s * s;
+        sgx += load(&t.gx[k]) * s;
+        sgy += load(&t.gy[k]) * s;
+        sts += load(&t.value[k]) * s;
       }
     }
-    const double mean = sum / static_cast<double>(n);
-    const double var = sum2 / static_cast<double>(n) - mean * mean;
+    const double mean = sum(ss) / n;
+    const double var = sum(ss2) / n - mean * mean;
     if (!(var > 0.25)) return std::nullopt;
-    const float gain = static_cast<float>(t.spread / std::sqrt(var));
-    const float m = static_cast<float>(mean);
-    double bx = 0.0, by = 0.0, sse = 0.0;
-    for (k = 0; k < n; ++k) {
-      const float e = (sample[k] - m) * gain - t.value[k];
-      bx += static_cast<double>(t.gx[k] * e);
-      by += static_cast<double>(t.gy[k] * e);
-      sse += static_cast<double>(e * e);
-    }
-    rms = std::sqrt(sse / static_cast<double>(n));
+    // e = (s - mean) gain - T with gain = spread / sqrt(var), summed in closed form.
+    const double gain = t.spread / std::sqrt(var);
+    const double bx = gain * (sum(sgx) - mean * t.sum_gx) - t.sum_gx_t;
+    const double by = gain * (sum(sgy) - mean * t.sum_gy) - t.sum_gy_t;
+    // sum e^2 = gain^2 n var - 2 gain sum T s + sum T^2 (sum T = 0), and gain^2 n var = sum T^2.
+    const double sse = std::max(0.0, 2.0 * t.sum_t2 - 2.0 * gain * sum(sts));
+    rms = std::sqrt(sse / n);
     const Eigen::Vector2d delta = t.H_inv * Eigen::Vector2d(bx, by);
     const Eigen::Vector2d step = A * delta;
     *c -= step;

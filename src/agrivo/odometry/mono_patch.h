@@ -8,7 +8,9 @@
 // bias b are removed by normalising each sampled patch to the template's mean and spread, so
 // exposure changes and soft shading do not bias the position. The template gradients and the
 // 2 x 2 Gauss-Newton matrix are computed once per keyframe; each iteration costs one bilinear
-// sample per template pixel.
+// sample per template pixel, in one pass: the normalisation enters the sums in closed form
+// (sum g e = gain (sum g s - mean sum g) - sum g T, and the same for the residual's square),
+// so the samples s are summed as they are taken, four at a time (vector lanes).
 
 #include <Eigen/Core>
 #include <optional>
@@ -21,12 +23,17 @@ namespace agrivo::mono {
 /// A keyframe patch ready for tracking.
 struct PatchTemplate {
   int half = 0;                ///< h: the patch is (2h + 1)^2 pixels
-  std::vector<float> value;    ///< T(o) - mean, row-major over o
+  int stride = 0;              ///< row length of the arrays: 2h + 1 rounded up to the 4 lanes
+  std::vector<float> value;    ///< T(o) - mean, row-major over o (0 in the padding)
   std::vector<float> gx, gy;   ///< central-difference gradients of T (grey levels / px)
+  std::vector<float> mask;     ///< 1 on the patch, 0 in the padding
   Eigen::Matrix2d H = Eigen::Matrix2d::Zero();      ///< sum grad grad^T (structure tensor)
   Eigen::Matrix2d H_inv = Eigen::Matrix2d::Zero();  ///< its inverse: the position covariance of
                                                     ///< the tracked patch per unit grey noise
   double spread = 0.0;         ///< standard deviation of T (grey levels)
+  double sum_gx = 0.0, sum_gy = 0.0;        ///< sums over the patch of the gradients,
+  double sum_gx_t = 0.0, sum_gy_t = 0.0;    ///< ... of the gradients times T,
+  double sum_t2 = 0.0;                      ///< ... and of T^2
 };
 
 /// Builds the template centred on pixel (u, v) of img. False when the patch (with a one-pixel
