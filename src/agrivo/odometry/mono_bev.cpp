@@ -64,8 +64,39 @@ void BevRegistration::configure(const Camera& cam, const SE3d& T_BS, double leng
   const int x1 = std::min(cam.width, static_cast<int>(std::ceil(u1)) + m + 1);
   const int y1 = std::min(cam.height, static_cast<int>(std::ceil(v1)) + m + 1);
   src_roi_ = cv::Rect(x0, y0, x1 - x0, y1 - y0);
-  mapx_ -= static_cast<float>(x0);
-  mapy_ -= static_cast<float>(y0);
+  // Each grid point's bilinear tap in the (continuous) low-passed rectangle: the offset of its
+  // cell's top-left pixel and the fractions. Points not seen are clamped to the rectangle (they
+  // enter only the high-pass's mean, as the border's values would).
+  taps_.resize(static_cast<std::size_t>(rows_) * static_cast<std::size_t>(cols_));
+  const float wmax = static_cast<float>(src_roi_.width) - 1.001f, hmax = static_cast<float>(src_roi_.height) - 1.001f;
+  for (int r = 0; r < rows_; ++r)
+    for (int c = 0; c < cols_; ++c) {
+      const float u = std::clamp(mapx_.at<float>(r, c) - static_cast<float>(x0), 0.0f, wmax);
+      const float v = std::clamp(mapy_.at<float>(r, c) - static_cast<float>(y0), 0.0f, hmax);
+      const int iu = static_cast<int>(u), iv = static_cast<int>(v);
+      Tap& t = taps_[static_cast<std::size_t>(r * cols_ + c)];
+      t.offset = iv * src_roi_.width + iu;
+      t.fx = u - static_cast<float>(iu);
+      t.fy = v - static_cast<float>(iv);
+    }
+  mapx_.release();
+  mapy_.release();
+  // The high-pass box's extent at each row and column, clamped to the grid: prefix-sum indices
+  // [lo, hi) and the inverse of its length.
+  const int half = box_ / 2;
+  auto extent = [half](int n, std::vector<std::size_t>* lo, std::vector<std::size_t>* hi, std::vector<double>* inv) {
+    lo->resize(static_cast<std::size_t>(n));
+    hi->resize(static_cast<std::size_t>(n));
+    inv->resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const int a = std::max(0, i - half), b = std::min(n, i + half + 1);
+      (*lo)[static_cast<std::size_t>(i)] = static_cast<std::size_t>(a);
+      (*hi)[static_cast<std::size_t>(i)] = static_cast<std::size_t>(b);
+      (*inv)[static_cast<std::size_t>(i)] = 1.0 / (b - a);
+    }
+  };
+  extent(cols_, &box_lo_c_, &box_hi_c_, &box_inv_c_);
+  extent(rows_, &box_lo_r_, &box_hi_r_, &box_inv_r_);
 }
 
 void BevRegistration::warp(const ImageViewU8& img, cv::Mat* out) {
@@ -82,9 +113,48 @@ void BevRegistration::warp(const ImageViewU8& img, cv::Mat* out) {
   } else {
     roi_f_.copyTo(roi_blur_);
   }
-  cv::remap(roi_blur_, bev_, mapx_, mapy_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-  cv::blur(bev_, bev_mean_, cv::Size(box_, box_), cv::Point(-1, -1), cv::BORDER_REFLECT);
-  cv::subtract(bev_, bev_mean_, *out);
+  // Bilinear resampling into the grid.
+  bev_.create(rows_, cols_, CV_32F);
+  const int w = src_roi_.width;
+  const float* src = roi_blur_.ptr<float>(0);  // continuous (allocated by GaussianBlur/copyTo)
+  float* dst = bev_.ptr<float>(0);
+  for (std::size_t i = 0; i < taps_.size(); ++i) {
+    const Tap& t = taps_[i];
+    const float* a = src + t.offset;
+    const float top = a[0] + t.fx * (a[1] - a[0]);
+    const float bot = a[w] + t.fx * (a[w + 1] - a[w]);
+    dst[i] = top + t.fy * (bot - top);
+  }
+  // High-pass: minus the mean over a box of box_ x box_ grid points (the part of it inside the
+  // grid): box sums along each row from the row's prefix sums, then prefix sums of those down
+  // the columns, differenced over the box's rows.
+  const std::size_t nc = static_cast<std::size_t>(cols_);
+  row_sum_.resize(taps_.size());
+  prefix_.resize(std::max(nc, static_cast<std::size_t>(rows_)) + 1);
+  for (int r = 0; r < rows_; ++r) {
+    const float* in = dst + r * cols_;
+    prefix_[0] = 0.0;
+    for (std::size_t c = 0; c < nc; ++c) prefix_[c + 1] = prefix_[c] + static_cast<double>(in[c]);
+    float* rs = row_sum_.data() + static_cast<std::size_t>(r) * nc;
+    for (std::size_t c = 0; c < nc; ++c) rs[c] = static_cast<float>(prefix_[box_hi_c_[c]] - prefix_[box_lo_c_[c]]);
+  }
+  col_prefix_.resize((static_cast<std::size_t>(rows_) + 1) * nc);
+  std::fill(col_prefix_.begin(), col_prefix_.begin() + static_cast<std::ptrdiff_t>(nc), 0.0);
+  for (std::size_t r = 0; r < static_cast<std::size_t>(rows_); ++r) {
+    const double* above = col_prefix_.data() + r * nc;
+    double* here = col_prefix_.data() + (r + 1) * nc;
+    const float* rs = row_sum_.data() + r * nc;
+    for (std::size_t c = 0; c < nc; ++c) here[c] = above[c] + static_cast<double>(rs[c]);
+  }
+  out->create(rows_, cols_, CV_32F);
+  for (std::size_t r = 0; r < static_cast<std::size_t>(rows_); ++r) {
+    const double* hi = col_prefix_.data() + box_hi_r_[r] * nc;
+    const double* lo = col_prefix_.data() + box_lo_r_[r] * nc;
+    const double inv_r = box_inv_r_[r];
+    const float* in = dst + r * nc;
+    float* o = out->ptr<float>(static_cast<int>(r));
+    for (std::size_t c = 0; c < nc; ++c) o[c] = in[c] - static_cast<float>((hi[c] - lo[c]) * inv_r * box_inv_c_[c]);
+  }
 }
 
 bool BevRegistration::setKeyframe(const ImageViewU8& img) {

@@ -22,6 +22,7 @@
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -61,10 +62,20 @@ class BevRegistration {
 
   int rows_ = 0, cols_ = 0;
   double res_ = 0.01, x_max_ = 0.0, y_max_ = 0.0;
-  cv::Mat mapx_, mapy_;  ///< CV_32F image pixel of each grid point (relative to src_roi_)
+  cv::Mat mapx_, mapy_;  ///< CV_32F image pixel of each grid point (set-up only)
+  /// A grid point's bilinear tap in the low-passed image rectangle.
+  struct Tap {
+    std::int32_t offset = 0;  ///< of the cell's top-left pixel (row-major in src_roi_)
+    float fx = 0.0f, fy = 0.0f;
+  };
+  std::vector<Tap> taps_;  ///< row-major over the grid
   cv::Mat valid_;        ///< CV_8U grid point visible
   cv::Mat cur_;
-  cv::Mat roi_f_, roi_blur_, bev_, bev_mean_, kf_bev_;  ///< warp buffers (reused)
+  cv::Mat roi_f_, roi_blur_, bev_, kf_bev_;  ///< warp buffers (reused)
+  std::vector<float> row_sum_;               ///< ... the high-pass's box sums along rows,
+  std::vector<double> prefix_, col_prefix_;  ///< ... prefix sums along a row, down the columns
+  std::vector<std::size_t> box_lo_c_, box_hi_c_, box_lo_r_, box_hi_r_;  ///< box extents
+  std::vector<double> box_inv_c_, box_inv_r_;                            ///< ... 1 / length
   /// The keyframe's samples, structure of arrays: grid row and column, high-passed value, and
   /// the residual's Jacobian (inverse compositional, constant) in (x, y, theta).
   struct Samples {
