@@ -156,21 +156,26 @@ struct ImageStats {
 
 /// Mean and standard deviation of the grey levels on a sparse grid (every 4th pixel).
 ImageStats imageStats(const ImageViewU8& img) {
-  double s = 0.0, s2 = 0.0;
+  // Every 4th pixel of every 4th row, summed in integers (exact).
+  std::uint64_t s = 0, s2 = 0;
   std::size_t n = 0;
   for (int v = 0; v < img.height; v += 4) {
     const std::uint8_t* r = img.row(v);
+    std::uint32_t rs = 0, rs2 = 0;  // a row: below 2^32 for rows up to 66000 px
     for (int u = 0; u < img.width; u += 4) {
-      const double g = r[u];
-      s += g;
-      s2 += g * g;
-      ++n;
+      const std::uint32_t g = r[u];
+      rs += g;
+      rs2 += g * g;
     }
+    s += rs;
+    s2 += rs2;
+    n += static_cast<std::size_t>((img.width + 3) / 4);
   }
   ImageStats st;
   if (n == 0) return st;
-  st.mean = s / static_cast<double>(n);
-  st.stddev = std::sqrt(std::max(0.0, s2 / static_cast<double>(n) - st.mean * st.mean));
+  const double dn = static_cast<double>(n);
+  st.mean = static_cast<double>(s) / dn;
+  st.stddev = std::sqrt(std::max(0.0, static_cast<double>(s2) / dn - st.mean * st.mean));
   return st;
 }
 
