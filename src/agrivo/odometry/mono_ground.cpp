@@ -1015,7 +1015,11 @@ struct MonoGroundOdometer::Impl {
       std::vector<int> cur;
       const double thr2 = ransac_sigma * ransac_sigma;
       // The prediction itself is the first hypothesis.
-      for (int it = 0; it <= opt.ransac_iterations; ++it) {
+      // Adaptive termination (Fischler and Bolles): stop once a better consensus is unlikely,
+      // after N = log(1 - p) / log(1 - w^2) draws for the best consensus fraction w so far
+      // (p = 0.9999; at least 16 draws, at most ransac_iterations).
+      int needed = opt.ransac_iterations;
+      for (int it = 0; it <= std::min(needed, opt.ransac_iterations); ++it) {
         std::optional<SE2d> T;
         if (it == 0) {
           T = T_kf_pred;
@@ -1035,6 +1039,11 @@ struct MonoGroundOdometer::Impl {
           if (weighted ? eg.dot(info_g[kk] * eg) < thr2
                        : eg.norm() < opt.ransac_threshold_px * m_per_px[kk])
             cur.push_back(k);
+        }
+        if (cur.size() > inl.size()) {
+          const double w = static_cast<double>(cur.size()) / m;
+          if (w >= 1.0) needed = 16;
+          else needed = std::max(16, static_cast<int>(std::ceil(std::log(1e-4) / std::log(1.0 - w * w))));
         }
         if (!weighted) {
           if (cur.size() > inl.size()) inl = cur;

@@ -122,7 +122,8 @@ struct MonoGroundOptions {
   double klt_max_residual = 18.0;
 
   // ---- keyframe method: fit ----
-  /// RANSAC hypotheses (two-point SE(2) on the ground). Default 64.
+  /// RANSAC hypotheses (two-point SE(2) on the ground) at most; fewer when the consensus so far
+  /// makes a better one unlikely (p = 0.9999, at least 16). Default 64.
   int ransac_iterations = 64;
   /// With noise_weighted_fit false: RANSAC inlier threshold on the ground, in pixels of the
   /// image (the ground error is converted with each point's ground resolution) (px).
