@@ -69,6 +69,10 @@ TEST(MonoGroundOptions, IsValidNamesTheField) {
   o = {};
   o.keyframe_min_inliers = 3;  // below min_inliers
   EXPECT_FALSE(o.isValid(&why));
+  o = {};
+  o.bev_corner_check_keyframes = 0;
+  EXPECT_FALSE(o.isValid(&why));
+  EXPECT_NE(why.find("bev_corner_check_keyframes"), std::string::npos) << why;
 }
 
 TEST(MonoGroundConfig, YamlRoundTripsEveryField) {
@@ -83,6 +87,7 @@ TEST(MonoGroundConfig, YamlRoundTripsEveryField) {
   o.coarse_start = true;
   o.coarse_forward_max_m = 3.5;
   o.coarse_yaw_step_rad = 0.004;
+  o.bev_corner_check_keyframes = 7;
   const std::string yaml = monoGroundOptionsToYaml(o);
   const MonoGroundOptions back = parseMonoGroundOptions(yaml, "round.yaml", MonoGroundOptions{});
   EXPECT_EQ(monoGroundOptionsToYaml(back), yaml);
@@ -93,6 +98,7 @@ TEST(MonoGroundConfig, YamlRoundTripsEveryField) {
   EXPECT_TRUE(back.coarse_start);
   EXPECT_DOUBLE_EQ(back.coarse_forward_max_m, 3.5);
   EXPECT_DOUBLE_EQ(back.coarse_yaw_step_rad, 0.004);
+  EXPECT_EQ(back.bev_corner_check_keyframes, 7);
   // The default text also round-trips, and a partial file only overrides its keys.
   EXPECT_EQ(monoGroundOptionsToYaml(parseMonoGroundOptions(
                 monoGroundOptionsToYaml(MonoGroundOptions{}), "d.yaml", o)),
