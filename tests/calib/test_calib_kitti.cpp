@@ -20,6 +20,7 @@
 #include "agrivo/geometry/angles.h"
 #include "agrivo/io/calibration_io.h"
 #include "agrivo/io/trajectory_io.h"
+#include "kitti_data.h"
 #include "test_paths.h"
 #ifdef AGRIVO_CLI_PATH
 #include "cli/cli_runner.h"
@@ -30,22 +31,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// Camera poses (cam0-to-world) of a KITTI pose file, line k = frame k.
-std::vector<SE3d> readKittiPoses(const fs::path& file) {
-  std::vector<SE3d> out;
-  for (const StampedPose& p : readTrajectory(file).trajectory.poses) out.push_back(p.T_w_b);
-  return out;
-}
-
-ImageViewU8 view(const cv::Mat& m) {
-  return ImageViewU8(m.data, m.cols, m.rows, static_cast<std::ptrdiff_t>(m.step));
-}
-
-struct Pair {
-  std::string name;
-  cv::Mat a, b;
-  SE3d T_c0_c1;  // ground truth: camera at b in camera at a
-};
+using test::kitti::Pair;
+using test::kitti::view;
 
 struct KittiData {
   bool ok = false;
@@ -63,11 +50,9 @@ const KittiData& data() {
     if (!fs::exists(dir00) || !fs::exists(gt00) || !fs::exists(dir06)) return k;
     // KITTI 00-02: fx = fy = 718.856, cx = 607.1928, cy = 185.2157 (SOURCE.txt), rectified.
     k.cam00 = Camera::pinhole(1241, 376, 718.856, 718.856, 607.1928, 185.2157);
-    // KITTI 04-12: fx = fy = 707.0912, cx = 601.8873, cy = 183.1104 (SOURCE.txt), rectified.
-    k.cam06 = Camera::pinhole(1226, 370, 707.0912, 707.0912, 601.8873, 183.1104);
-    const std::vector<SE3d> p00 = readKittiPoses(gt00);
-    const std::vector<SE3d> p06 = readKittiPoses(dir06 / "poses_06.txt");
-    if (p00.size() < 6 || p06.size() < 437) return k;
+    k.cam06 = test::kitti::camera06();
+    const std::vector<SE3d> p00 = test::kitti::readPoses(gt00);
+    if (p00.size() < 6) return k;
     std::vector<cv::Mat> f00;
     f00.push_back(cv::imread((dir00 / "ch8_left.png").string(), cv::IMREAD_GRAYSCALE));
     for (int i = 1; i <= 5; ++i) {
@@ -81,22 +66,8 @@ const KittiData& data() {
       k.seq00.push_back({"00: " + std::to_string(i) + "->" + std::to_string(i + 1), f00[static_cast<std::size_t>(i)],
                          f00[static_cast<std::size_t>(i + 1)],
                          p00[static_cast<std::size_t>(i)].inverse() * p00[static_cast<std::size_t>(i + 1)]});
-    auto gray = [&](const char* f) { return cv::imread((dir06 / "image_0" / f).string(), cv::IMREAD_GRAYSCALE); };
-    auto colour = [&](const char* f) { return cv::imread((dir06 / "image_2" / f).string(), cv::IMREAD_GRAYSCALE); };
-    auto rel = [&](int i, int j) {
-      return p06[static_cast<std::size_t>(i)].inverse() * p06[static_cast<std::size_t>(j)];
-    };
-    k.seq06.push_back({"06: 12->13", gray("kitti06-12.png"), gray("kitti06-13.png"), rel(12, 13)});
-    k.seq06.push_back({"06: 435->436", gray("kitti06-435.png"), gray("kitti06-436.png"), rel(435, 436)});
-    // The colour camera (cam2) sits 6 cm beside cam0 with the same orientation and intrinsics
-    // (rectified): its motion is cam0's conjugated by that offset.
-    {
-      const SE3d T_c0_c2(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.0663, 0.0, 0.0));
-      k.seq06.push_back({"06: 13->14 (colour cam)", colour("kitti06-13-color.png"), colour("kitti06-14-color.png"),
-                         T_c0_c2.inverse() * rel(13, 14) * T_c0_c2});
-    }
-    for (const Pair& p : k.seq06)
-      if (p.a.empty() || p.b.empty()) return k;
+    k.seq06 = test::kitti::seq06Pairs();
+    if (k.seq06.empty()) return k;
     k.ok = true;
     return k;
   }();
