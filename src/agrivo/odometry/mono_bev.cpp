@@ -1,4 +1,5 @@
 #include "agrivo/odometry/mono_bev.h"
+#include "agrivo/odometry/lanes.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
@@ -30,8 +31,7 @@ void BevRegistration::configure(const Camera& cam, const SE3d& T_BS, double leng
   cols_ = static_cast<int>(std::floor(width_m / res_));
   x_max_ = x_max;
   y_max_ = 0.5 * cols_ * res_;
-  mapx_.create(rows_, cols_, CV_32F);
-  mapy_.create(rows_, cols_, CV_32F);
+  cv::Mat mapx(rows_, cols_, CV_32F), mapy(rows_, cols_, CV_32F);  // image pixel of each grid point
   valid_.create(rows_, cols_, CV_8U);
   for (int r = 0; r < rows_; ++r) {
     for (int c = 0; c < cols_; ++c) {
@@ -39,8 +39,8 @@ void BevRegistration::configure(const Camera& cam, const SE3d& T_BS, double leng
       const auto uv = groundToPixel(cam, T_BS, p);
       const bool ok = uv && uv->x() >= 1.0 && uv->y() >= 1.0 && uv->x() <= cam.width - 2.0 &&
                       uv->y() <= cam.height - 2.0;
-      mapx_.at<float>(r, c) = ok ? static_cast<float>(uv->x()) : -10.0f;
-      mapy_.at<float>(r, c) = ok ? static_cast<float>(uv->y()) : -10.0f;
+      mapx.at<float>(r, c) = ok ? static_cast<float>(uv->x()) : -10.0f;
+      mapy.at<float>(r, c) = ok ? static_cast<float>(uv->y()) : -10.0f;
       valid_.at<std::uint8_t>(r, c) = ok ? 1 : 0;
     }
   }
@@ -49,10 +49,10 @@ void BevRegistration::configure(const Camera& cam, const SE3d& T_BS, double leng
   for (int r = 0; r < rows_; ++r)
     for (int c = 0; c < cols_; ++c)
       if (valid_.at<std::uint8_t>(r, c)) {
-        u0 = std::min(u0, static_cast<double>(mapx_.at<float>(r, c)));
-        u1 = std::max(u1, static_cast<double>(mapx_.at<float>(r, c)));
-        v0 = std::min(v0, static_cast<double>(mapy_.at<float>(r, c)));
-        v1 = std::max(v1, static_cast<double>(mapy_.at<float>(r, c)));
+        u0 = std::min(u0, static_cast<double>(mapx.at<float>(r, c)));
+        u1 = std::max(u1, static_cast<double>(mapx.at<float>(r, c)));
+        v0 = std::min(v0, static_cast<double>(mapy.at<float>(r, c)));
+        v1 = std::max(v1, static_cast<double>(mapy.at<float>(r, c)));
       }
   if (!(u1 >= u0 && v1 >= v0)) {
     rows_ = cols_ = 0;
@@ -71,16 +71,14 @@ void BevRegistration::configure(const Camera& cam, const SE3d& T_BS, double leng
   const float wmax = static_cast<float>(src_roi_.width) - 1.001f, hmax = static_cast<float>(src_roi_.height) - 1.001f;
   for (int r = 0; r < rows_; ++r)
     for (int c = 0; c < cols_; ++c) {
-      const float u = std::clamp(mapx_.at<float>(r, c) - static_cast<float>(x0), 0.0f, wmax);
-      const float v = std::clamp(mapy_.at<float>(r, c) - static_cast<float>(y0), 0.0f, hmax);
+      const float u = std::clamp(mapx.at<float>(r, c) - static_cast<float>(x0), 0.0f, wmax);
+      const float v = std::clamp(mapy.at<float>(r, c) - static_cast<float>(y0), 0.0f, hmax);
       const int iu = static_cast<int>(u), iv = static_cast<int>(v);
       Tap& t = taps_[static_cast<std::size_t>(r * cols_ + c)];
       t.offset = iv * src_roi_.width + iu;
       t.fx = u - static_cast<float>(iu);
       t.fy = v - static_cast<float>(iv);
     }
-  mapx_.release();
-  mapy_.release();
   // The high-pass box's extent at each row and column, clamped to the grid: prefix-sum indices
   // [lo, hi) and the inverse of its length.
   const int half = box_ / 2;
@@ -130,7 +128,7 @@ void BevRegistration::warp(const ImageViewU8& img, cv::Mat* out) {
   // the columns, differenced over the box's rows.
   const std::size_t nc = static_cast<std::size_t>(cols_);
   row_sum_.resize(taps_.size());
-  prefix_.resize(std::max(nc, static_cast<std::size_t>(rows_)) + 1);
+  prefix_.resize(nc + 1);
   for (int r = 0; r < rows_; ++r) {
     const float* in = dst + r * cols_;
     prefix_[0] = 0.0;
@@ -222,24 +220,11 @@ bool BevRegistration::setKeyframe(const ImageViewU8& img) {
   return kf_sigma_ > 0.5;  // grey levels: above the sensor noise's share of a box-filtered view
 }
 
-namespace {
-
-// Four lanes (GCC/Clang vector extension: one SSE or NEON register).
-using Lanes = float __attribute__((vector_size(16)));
-using LanesI = std::int32_t __attribute__((vector_size(16)));
-constexpr std::size_t kLanes = 4;
-
-inline Lanes load(const float* p) {
-  Lanes v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-
-inline double sum(const Lanes& v) {
-  return static_cast<double>(v[0]) + static_cast<double>(v[1]) + static_cast<double>(v[2]) + static_cast<double>(v[3]);
-}
-
-}  // namespace
+using lanes::Lanes;
+using lanes::LanesI;
+using lanes::load;
+using lanes::sum;
+using lanes::kLanes;
 
 void BevRegistration::accumulate(const Samples& S, const float (&a)[6], float thr, Normal* ne) const {
   const float* cur = cur_.ptr<float>(0);

@@ -62,7 +62,6 @@ class BevRegistration {
 
   int rows_ = 0, cols_ = 0;
   double res_ = 0.01, x_max_ = 0.0, y_max_ = 0.0;
-  cv::Mat mapx_, mapy_;  ///< CV_32F image pixel of each grid point (set-up only)
   /// A grid point's bilinear tap in the low-passed image rectangle.
   struct Tap {
     std::int32_t offset = 0;  ///< of the cell's top-left pixel (row-major in src_roi_)

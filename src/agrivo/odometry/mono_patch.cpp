@@ -1,4 +1,5 @@
 #include "agrivo/odometry/mono_patch.h"
+#include "agrivo/odometry/lanes.h"
 
 #include <Eigen/LU>
 #include <algorithm>
@@ -64,23 +65,10 @@ bool makeTemplate(const ImageViewU8& img, int u, int v, int half, PatchTemplate*
   return true;
 }
 
-namespace {
-
-// Four lanes (GCC/Clang vector extension: one SSE or NEON register).
-using Lanes = float __attribute__((vector_size(16)));
-using LanesI = std::int32_t __attribute__((vector_size(16)));
-
-inline Lanes load(const float* p) {
-  Lanes v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-
-inline double sum(const Lanes& v) {
-  return static_cast<double>(v[0]) + static_cast<double>(v[1]) + static_cast<double>(v[2]) + static_cast<double>(v[3]);
-}
-
-}  // namespace
+using lanes::Lanes;
+using lanes::LanesI;
+using lanes::load;
+using lanes::sum;
 
 std::optional<double> trackPatch(const ImageViewU8& img, const PatchTemplate& t,
                                  const Eigen::Matrix2d& A, Eigen::Vector2d* c, int max_iterations,
