@@ -73,6 +73,10 @@ const std::vector<Field>& fields() {
       field("outlier_threshold_sigma", &O::outlier_threshold_sigma),
       field("outlier_threshold_m", &O::outlier_threshold_m),
       field("min_windows", &O::min_windows),
+      field("direct_refinement", &O::direct_refinement),
+      field("direct_cell_px", &O::direct_cell_px),
+      field("direct_stereo_window", &O::direct_stereo_window),
+      field("direct_min_gradient", &O::direct_min_gradient),
       field("max_tilt_deg", &O::max_tilt_deg),
       field("speed_warning_fraction", &O::speed_warning_fraction),
   };

@@ -8,8 +8,11 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 #include <sstream>
+#include <cstdio>
+#include <cstdlib>
 
 #include "agrivo/camera/undistort.h"
+#include "agrivo/odometry/stereo_direct.h"
 #include "agrivo/core/check.h"
 #include "agrivo/core/error.h"
 #include "agrivo/odometry/stereo_match.h"
@@ -41,6 +44,7 @@ StereoDownOptions StereoDownOptions::seedPreset() {
   o.max_disparity_y_px = 1e3;  // d_zy monitored, not gated
   o.keyframe_min_peak = 0.0;
   o.stereo_lr_check_px = 0.0;
+  o.direct_refinement = false;
   return o;
 }
 
@@ -97,6 +101,11 @@ bool StereoDownOptions::isValid(std::string* why) const {
   if (min_windows < 1) return fail("min_windows must be >= 1");
   if (estimate_heading && min_windows < 2)
     return fail("min_windows must be >= 2 when the heading is estimated");
+  if (direct_cell_px < 2 || direct_cell_px > 64) return fail("direct_cell_px must be in [2, 64]");
+  if (direct_stereo_window < 5 || direct_stereo_window > 31 || direct_stereo_window % 2 == 0)
+    return fail("direct_stereo_window must be odd and in [5, 31]");
+  if (!(direct_min_gradient > 0.0) || !fin(direct_min_gradient))
+    return fail("direct_min_gradient must be > 0");
   if (!(max_tilt_deg > 0.0 && max_tilt_deg < 80.0)) return fail("max_tilt_deg must be in (0, 80)");
   if (!(speed_warning_fraction > 0.0) || !fin(speed_warning_fraction))
     return fail("speed_warning_fraction must be > 0");
@@ -230,6 +239,10 @@ struct StereoDownOdometer::Impl {
   double last_depth = 0.0;                               ///< median depth of the last frame (m)
   double ext_heading = 0.0;
   MotionSinceMark since_mark;
+  // Direct refinement (stereo_direct.h): the keyframe's points.
+  stereo_detail::DirectKeyframe direct;
+  stereo_detail::DirectOptions dopt;
+  stereo_detail::DirectGeometry dgeom;
 
   void checkGround(const SE3d& T_B_S, const char* which) const {
     const Eigen::Vector3d axis = T_B_S.rotation() * Eigen::Vector3d::UnitZ();
@@ -256,6 +269,7 @@ struct StereoDownOdometer::Impl {
     last_t_ns = 0;
     intervals.clear();
     kf = Keyframe{};
+    direct.clear();
     T_K_V = T_W_V = SE3d();
     pose2 = SE2d();
     last_step = SE3d();
@@ -420,6 +434,23 @@ struct StereoDownOdometer::Impl {
       double s = 0;
       for (const auto& w : kf.windows) s += w.disparity;
       last_disparity = s / static_cast<double>(kf.windows.size());
+    }
+    direct.clear();
+    if (is_stereo && opt.direct_refinement && opt.estimate_heading) {
+      // Points' disparities searched from 0.75 x the windows' smallest to 1.3 x their largest
+      // (plants above, holes below the windows' centres), within the height range.
+      const double d_min = fx * baseline / opt.max_height_m, d_max = fx * baseline / opt.min_height_m;
+      double lo = d_min, hi = d_max;
+      if (!kf.windows.empty()) {
+        double wlo = 1e300, whi = 0;
+        for (const auto& w : kf.windows) {
+          wlo = std::min(wlo, w.disparity);
+          whi = std::max(whi, w.disparity);
+        }
+        lo = std::max(d_min, 0.75 * wlo);
+        hi = std::min(d_max, 1.3 * whi);
+      }
+      if (hi > lo) direct.build(left, right, dgeom, lo, hi, dopt);
     }
   }
 
@@ -834,6 +865,23 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     }
   }
   if (ok) T_fit = fit(in);
+  if (ok && is_stereo && opt.estimate_heading && opt.direct_refinement && direct.size() > 0) {
+    const SE3d T_C_K0 = T_R0_B * T_fit.inverse() * T_B_R0;
+    const stereo_detail::DirectTrackResult d = direct.track(left, T_C_K0, dopt);
+    res.direct_points = d.points_in_view;
+    res.direct_inliers = d.inliers;
+    if (std::getenv("AGRIVO_DEBUG_DIRECT")) {
+      const SE3d Td = T_B_R0 * d.T_C_K.inverse() * T_R0_B;
+      const auto lw = T_fit.log(), ld = Td.log();
+      fprintf(stderr, "DBG ok %d pts %d in %d it %d rms %.2f g %.3f b %.2f | win %.5f %.5f %.5f %.5f %.5f %.5f | dir %.5f %.5f %.5f %.5f %.5f %.5f zmed %.4f\n",
+              d.ok, d.points_in_view, d.inliers, d.iterations, d.rms_grey, d.gain, d.bias, lw(0)*1e3, lw(1)*1e3, lw(2)*1e3, lw(3)*1e3, lw(4)*1e3, lw(5)*1e3,
+              ld(0)*1e3, ld(1)*1e3, ld(2)*1e3, ld(3)*1e3, ld(4)*1e3, ld(5)*1e3, direct.medianDepth());
+    }
+    if (d.ok) {
+      T_fit = T_B_R0 * d.T_C_K.inverse() * T_R0_B;
+      res.direct_used = true;
+    }
+  }
 
   double peak_sum = 0, ratio_sum = 0, dx_sum = 0, dy_sum = 0;
   Eigen::Vector2d shift_sum = Eigen::Vector2d::Zero();
@@ -1007,6 +1055,10 @@ StereoDownOdometer::StereoDownOdometer(const StereoRig& rig, const StereoDownOpt
   }
   if (m.width < m.opt.window_size + 4 || m.height < m.opt.window_size + 4)
     throw InvalidArgument("StereoDownOdometer: image smaller than the window");
+  m.dopt.cell_px = m.opt.direct_cell_px;
+  m.dopt.stereo_window = m.opt.direct_stereo_window;
+  m.dopt.min_gradient = m.opt.direct_min_gradient;
+  m.dgeom = {m.fx, m.fy, m.cx, m.cy, m.cx1, m.baseline};
   m.reset();
 }
 

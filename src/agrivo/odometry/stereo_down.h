@@ -143,6 +143,20 @@ struct StereoDownOptions {
   /// the outlier test see one bad window among them). Seed: 1.
   int min_windows = 4;
 
+  // ---- direct refinement (stereo, default preset) ----
+  /// Refine each step's window fit by aligning the keyframe's high-gradient pixels, each with
+  /// its own stereo depth, photometrically with the current left image (full SE(3) and an
+  /// affine brightness change; odometry/stereo_direct.h). Windows that straddle a leaf and
+  /// the soil have two depths; single pixels rarely do, and those that are wrong lose their
+  /// weight. Seed: false. Stereo only (mono mode: ignored).
+  bool direct_refinement = true;
+  /// Side of the cells that each give the direct refinement at most one point (px).
+  int direct_cell_px = 8;
+  /// Side of the ZNCC window that gives each point its disparity (px, odd, 5..31).
+  int direct_stereo_window = 9;
+  /// Sobel gradient a point needs (grey levels per px).
+  double direct_min_gradient = 8.0;
+
   // ---- rig ----
   /// The cameras' optical axes must point within this angle of straight down (deg).
   double max_tilt_deg = 35.0;
@@ -189,6 +203,11 @@ struct StereoDownResult : OdometryResult {
   double speed_mps = 0.0;          ///< speed of this step (m/s)
   bool near_speed_limit = false;   ///< speed > speed_warning_fraction * v_max
   bool used_external_heading = false;  ///< heading change from setExternalHeading()
+  /// Direct refinement (options.direct_refinement): whether it refined this step, the
+  /// keyframe's points in view and those that kept a weight (inliers).
+  bool direct_used = false;
+  int direct_points = 0;
+  int direct_inliers = 0;
   std::vector<StereoDownWindow> windows;  ///< per-window measurements of this frame
 };
 

@@ -1,0 +1,319 @@
+#include "agrivo/odometry/stereo_direct.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace agrivo::stereo_detail {
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const std::size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
+  return v[m];
+}
+
+// The image as float, blurred by a Gaussian of sigma px (none for sigma <= 0), minus its
+// blur by highpass px (none for highpass <= 0).
+cv::Mat smoothed(const ImageViewU8& img, double sigma, double highpass) {
+  const cv::Mat in(img.height, img.width, CV_8UC1, const_cast<std::uint8_t*>(img.data),
+                   static_cast<std::size_t>(img.stride_bytes));
+  cv::Mat f;
+  in.convertTo(f, CV_32F);
+  if (highpass > 0) {
+    cv::Mat low;
+    cv::GaussianBlur(f, low, cv::Size(0, 0), highpass, highpass, cv::BORDER_REPLICATE);
+    if (sigma > 0) cv::GaussianBlur(f, f, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+    f -= low;
+    return f;
+  }
+  if (sigma > 0) cv::GaussianBlur(f, f, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+  return f;
+}
+
+// Bilinear grey value at (x, y); the caller keeps (x, y) inside [0, w-1) x [0, h-1).
+inline double bilinear(const cv::Mat& img, double x, double y) {
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const double ax = x - x0, ay = y - y0;
+  const float* r0 = img.ptr<float>(y0) + x0;
+  const float* r1 = img.ptr<float>(y0 + 1) + x0;
+  const double a00 = r0[0], a10 = r0[1], a01 = r1[0], a11 = r1[1];
+  const double top = a00 + ax * (a10 - a00);
+  const double bot = a01 + ax * (a11 - a01);
+  return top + ay * (bot - top);
+}
+
+// Linear interpolation along one row.
+inline double rowLinear(const std::uint8_t* row, double x) {
+  const int x0 = static_cast<int>(std::floor(x));
+  const double a = x - x0;
+  return row[x0] + a * (row[x0 + 1] - row[x0]);
+}
+
+struct StereoPoint {
+  bool ok = false;
+  double d = 0;  // disparity without the principal-point offset
+};
+
+// Disparity of the window centred at (u, v) of the left image.
+StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v, double off, double d_lo,
+                       double d_hi, const DirectOptions& o) {
+  StereoPoint out;
+  const int h = o.stereo_window / 2, n = o.stereo_window;
+  const int np = n * n;
+  // Template, zero mean.
+  double tpl[32 * 32];
+  double tm = 0;
+  for (int dy = -h; dy <= h; ++dy) {
+    const std::uint8_t* row = L.row(v + dy);
+    for (int dx = -h; dx <= h; ++dx) tm += row[u + dx];
+  }
+  tm /= np;
+  double tss = 0, gxx = 0;
+  int k = 0;
+  for (int dy = -h; dy <= h; ++dy) {
+    const std::uint8_t* row = L.row(v + dy);
+    for (int dx = -h; dx <= h; ++dx, ++k) {
+      tpl[k] = row[u + dx] - tm;
+      tss += tpl[k] * tpl[k];
+      const double gx = 0.5 * (row[u + dx + 1] - row[u + dx - 1]);
+      gxx += gx * gx;
+    }
+  }
+  // Texture along the row (the disparity's direction): at least 3 grey / px rms.
+  if (!(gxx >= 9.0 * np) || !(tss > 1e-9)) return out;
+  // Candidate centres in the right image.
+  const int xr_lo = std::max(h + 2, static_cast<int>(std::floor(u - d_hi - off)));
+  const int xr_hi = std::min(R.width - h - 3, static_cast<int>(std::ceil(u - d_lo - off)));
+  if (xr_hi - xr_lo < 2) return out;
+  const int nc = xr_hi - xr_lo + 1;
+  thread_local std::vector<double> ncc;
+  ncc.assign(static_cast<std::size_t>(nc), -2.0);
+  for (int c = 0; c < nc; ++c) {
+    const int xr = xr_lo + c;
+    double s = 0, ss = 0, st = 0;
+    k = 0;
+    for (int dy = -h; dy <= h; ++dy) {
+      const std::uint8_t* row = R.row(v + dy) + xr - h;
+      for (int dx = 0; dx < n; ++dx, ++k) {
+        const double r = row[dx];
+        s += r;
+        ss += r * r;
+        st += r * tpl[k];
+      }
+    }
+    const double var = ss - s * s / np;
+    if (var > 1e-9) ncc[static_cast<std::size_t>(c)] = st / std::sqrt(var * tss);
+  }
+  int best = 0;
+  for (int c = 1; c < nc; ++c)
+    if (ncc[static_cast<std::size_t>(c)] > ncc[static_cast<std::size_t>(best)]) best = c;
+  const double pv = ncc[static_cast<std::size_t>(best)];
+  if (pv < o.min_stereo_ncc || best == 0 || best == nc - 1) return out;
+  // Uniqueness: the best other local maximum well below.
+  for (int c = 1; c + 1 < nc; ++c) {
+    if (std::abs(c - best) <= 1) continue;
+    const double x = ncc[static_cast<std::size_t>(c)];
+    if (x >= ncc[static_cast<std::size_t>(c - 1)] && x >= ncc[static_cast<std::size_t>(c + 1)] &&
+        x > pv - o.min_peak_margin)
+      return out;
+  }
+  const double ym = ncc[static_cast<std::size_t>(best - 1)], y0 = pv, yp = ncc[static_cast<std::size_t>(best + 1)];
+  const double den = ym - 2 * y0 + yp;
+  double s = den < 0 ? 0.5 * (ym - yp) / den : 0.0;
+  s = std::clamp(s, -0.5, 0.5);
+  const double xr0 = xr_lo + best;
+  // 1-D Lucas-Kanade with gain and bias, symmetric: R(x_r + s / 2) = a L(x_l - s / 2) + b,
+  // both rows interpolated at the same fractional phase at the solution, so that the
+  // smoothing of linear interpolation is the same on both sides and biases no disparity.
+  double a = 1, b = 0;
+  bool converged = false;
+  for (int it = 0; it < 8; ++it) {
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    for (int dy = -h; dy <= h; ++dy) {
+      const std::uint8_t* rr = R.row(v + dy);
+      const std::uint8_t* lr = L.row(v + dy);
+      for (int dx = -h; dx <= h; ++dx) {
+        const double xr = xr0 + 0.5 * s + dx, xl = u - 0.5 * s + dx;
+        const double rv = rowLinear(rr, xr), lv = rowLinear(lr, xl);
+        const double gr = 0.5 * (rowLinear(rr, xr + 1) - rowLinear(rr, xr - 1));
+        const double gl = 0.5 * (rowLinear(lr, xl + 1) - rowLinear(lr, xl - 1));
+        const double e = rv - a * lv - b;
+        const Eigen::Vector3d J(0.5 * (gr + a * gl), -lv, -1.0);
+        H += J * J.transpose();
+        g += J * e;
+      }
+    }
+    const Eigen::Vector3d delta = H.ldlt().solve(-g);
+    if (!delta.allFinite()) return out;
+    s += delta.x();
+    a += delta.y();
+    b += delta.z();
+    if (std::abs(s) > 1.5) return out;
+    if (std::abs(delta.x()) < 1e-4) {
+      converged = true;
+      break;
+    }
+  }
+  if (!converged) return out;
+  out.d = u - (xr0 + s) - off;
+  out.ok = out.d > 0;
+  return out;
+}
+
+}  // namespace
+
+int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, const DirectGeometry& g,
+                          double d_lo, double d_hi, const DirectOptions& o) {
+  pts_.clear();
+  g_ = g;
+  const int W = left.width, H = left.height;
+  const int h = o.stereo_window / 2;
+  const int margin = h + 2;
+  const double off = g.cx - g.cx1;
+  const double min_g2 = o.min_gradient * o.min_gradient;
+  const cv::Mat ls = smoothed(left, o.smooth_sigma, o.highpass_sigma);
+  auto sobel = [&](int u, int v, double* gx, double* gy) {
+    const float* a = ls.ptr<float>(v - 1) + u;
+    const float* m = ls.ptr<float>(v) + u;
+    const float* c = ls.ptr<float>(v + 1) + u;
+    *gx = static_cast<double>((a[1] - a[-1]) + 2 * (m[1] - m[-1]) + (c[1] - c[-1])) / 8.0;
+    *gy = static_cast<double>((c[-1] - a[-1]) + 2 * (c[0] - a[0]) + (c[1] - a[1])) / 8.0;
+  };
+  const int cell = o.cell_px;
+  for (int y0 = margin; y0 + cell <= H - margin; y0 += cell) {
+    for (int x0 = margin; x0 + cell <= W - margin; x0 += cell) {
+      int bu = -1, bv = -1;
+      double best = min_g2, bgx = 0, bgy = 0;
+      for (int v = y0; v < y0 + cell; ++v)
+        for (int u = x0; u < x0 + cell; ++u) {
+          double gx, gy;
+          sobel(u, v, &gx, &gy);
+          const double m2 = gx * gx + gy * gy;
+          if (m2 > best) {
+            best = m2;
+            bu = u;
+            bv = v;
+            bgx = gx;
+            bgy = gy;
+          }
+        }
+      if (bu < 0) continue;
+      const StereoPoint sp = matchPoint(left, right, bu, bv, off, d_lo, d_hi, o);
+      if (!sp.ok) continue;
+      const double Z = g.fx * g.baseline / sp.d;
+      Point p;
+      p.P = Eigen::Vector3d(Z * (bu - g.cx) / g.fx, Z * (bv - g.cy) / g.fy, Z);
+      p.intensity = ls.at<float>(bv, bu);
+      // d pi / d P and d P / d xi = [I, -[P]x] (exp(xi) P ~ P + rho + phi x P).
+      const double X = p.P.x(), Y = p.P.y(), iz = 1.0 / Z;
+      Eigen::Matrix<double, 2, 3> Jp;
+      Jp << g.fx * iz, 0, -g.fx * X * iz * iz, 0, g.fy * iz, -g.fy * Y * iz * iz;
+      Eigen::Matrix<double, 3, 6> Jx;
+      Jx.leftCols<3>().setIdentity();
+      Jx.rightCols<3>() << 0, Z, -Y, -Z, 0, X, Y, -X, 0;
+      p.J = (Eigen::RowVector2d(bgx, bgy) * Jp * Jx).transpose();
+      pts_.push_back(p);
+    }
+  }
+  return size();
+}
+
+double DirectKeyframe::medianDepth() const {
+  std::vector<double> z;
+  z.reserve(pts_.size());
+  for (const Point& p : pts_) z.push_back(p.P.z());
+  return median(z);
+}
+
+DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& T_C_K_init,
+                                        const DirectOptions& o) const {
+  DirectTrackResult res;
+  const cv::Mat cur = smoothed(current, o.smooth_sigma, o.highpass_sigma);
+  SE3d T = T_C_K_init;
+  double a = 1.0, b = 0.0;
+  const int W = cur.cols, H = cur.rows;
+  std::vector<double> r(pts_.size());
+  std::vector<char> in(pts_.size());
+  std::vector<double> absr;
+  absr.reserve(pts_.size());
+  using Vec8 = Eigen::Matrix<double, 8, 1>;
+  using Mat8 = Eigen::Matrix<double, 8, 8>;
+  double sigma = 0;
+  int it = 0;
+  bool converged = false;
+  for (; it < o.iterations; ++it) {
+    const Eigen::Matrix3d R = T.rotation();
+    const Eigen::Vector3d t = T.translation();
+    absr.clear();
+    for (std::size_t i = 0; i < pts_.size(); ++i) {
+      const Eigen::Vector3d Pc = R * pts_[i].P + t;
+      in[i] = 0;
+      if (!(Pc.z() > 1e-6)) continue;
+      const double u = g_.fx * Pc.x() / Pc.z() + g_.cx, v = g_.fy * Pc.y() / Pc.z() + g_.cy;
+      if (!(u >= 0.0 && v >= 0.0 && u < W - 1.0 && v < H - 1.0)) continue;
+      r[i] = bilinear(cur, u, v) - a * pts_[i].intensity - b;
+      in[i] = 1;
+      absr.push_back(std::abs(r[i]));
+    }
+    res.points_in_view = static_cast<int>(absr.size());
+    if (res.points_in_view < o.min_points) return res;
+    sigma = std::max(0.5, 1.4826 * median(absr));
+    const bool tukey = it >= 3;
+    const double c = tukey ? o.tukey_sigma * sigma : 1.345 * sigma;
+    Mat8 Hs = Mat8::Zero();
+    Vec8 gs = Vec8::Zero();
+    double wsum = 0, wr2 = 0;
+    int inliers = 0;
+    for (std::size_t i = 0; i < pts_.size(); ++i) {
+      if (!in[i]) continue;
+      const double e = r[i], ae = std::abs(e);
+      double w;
+      if (tukey) {
+        if (ae >= c) continue;
+        const double q = 1.0 - (e / c) * (e / c);
+        w = q * q;
+      } else {
+        w = ae <= c ? 1.0 : c / ae;
+      }
+      ++inliers;
+      Vec8 J;
+      J.head<6>() = a * pts_[i].J;
+      J(6) = pts_[i].intensity;
+      J(7) = 1.0;
+      Hs.selfadjointView<Eigen::Lower>().rankUpdate(J, w);
+      gs += (w * e) * J;
+      wsum += w;
+      wr2 += w * e * e;
+    }
+    res.inliers = inliers;
+    res.rms_grey = wsum > 0 ? std::sqrt(wr2 / wsum) : 0.0;
+    if (inliers < o.min_points) return res;
+    const Mat8 Hf = Hs.selfadjointView<Eigen::Lower>();
+    const Vec8 delta = Hf.ldlt().solve(gs);
+    if (!delta.allFinite()) return res;
+    const Eigen::Matrix<double, 6, 1> xi = delta.head<6>();
+    T = T * SE3d::exp(xi).inverse();
+    a += delta(6);
+    b += delta(7);
+    if (tukey && xi.head<3>().norm() < 1e-7 && xi.tail<3>().norm() < 1e-7) {
+      converged = true;
+      ++it;
+      break;
+    }
+  }
+  res.iterations = it;
+  res.T_C_K = T;
+  res.gain = a;
+  res.bias = b;
+  res.ok = (converged || it == o.iterations) && res.points_in_view >= o.min_points &&
+           res.inliers >= o.min_inlier_fraction * res.points_in_view && a > 0.5 && a < 2.0;
+  return res;
+}
+
+}  // namespace agrivo::stereo_detail

@@ -1,0 +1,87 @@
+#pragma once
+// Direct refinement for the downward stereo odometer (default preset): a keyframe's
+// high-gradient pixels, each with its own stereo depth, aligned photometrically with the
+// current left image over the full camera motion (SE(3)) and an affine brightness change.
+//
+// Why: a window of the grid (31 px, ~25 mm on the ground) that holds a leaf and the soil
+// under it has two depths, and its NCC shift and its stereo disparity weigh them differently
+// (docs/odometry_stereo.md); here every point has its own depth from a small stereo window
+// (9 px), and the points that a leaf edge or an occlusion makes wrong show up as large
+// photometric residuals and lose their weight (Tukey).
+//
+// Keyframe: one point per cell (the strongest Sobel gradient above min_gradient), its
+// disparity by ZNCC along the rectified row over a given range, refined to sub-pixel by a
+// 1-D Lucas-Kanade with gain and bias; kept when the peak is high and unique and the window
+// has texture along the row.
+// Tracking: inverse-compositional Gauss-Newton over (twist of T_C_K, gain, bias), the
+// Jacobians from the keyframe's gradients (constant), started from the window fit's motion.
+// Internal to agrivo::odometry; pixels and geometry of the working (rectified) left camera.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "agrivo/core/image_view.h"
+#include "agrivo/geometry/se3.h"
+
+namespace agrivo::stereo_detail {
+
+struct DirectOptions {
+  int cell_px = 8;              ///< one point per cell of this side (px)
+  double min_gradient = 8.0;    ///< Sobel gradient magnitude a point needs (grey / px)
+  int stereo_window = 9;        ///< side of the stereo ZNCC window (px, odd)
+  double min_stereo_ncc = 0.85;  ///< ZNCC a point's disparity peak needs
+  double min_peak_margin = 0.05;  ///< the best other local maximum must be this far below
+  int iterations = 30;          ///< Gauss-Newton iterations at most
+  double tukey_sigma = 4.685;   ///< Tukey cut-off in robust standard deviations of the residual
+  double min_inlier_fraction = 0.5;  ///< of the points in view, with non-zero final weight
+  int min_points = 100;         ///< points in view needed
+  /// Gaussian blur (px) of both images before the photometric alignment (not the stereo):
+  /// bilinear interpolation of a sharp texture smooths it by an amount that depends on the
+  /// sub-pixel phase and so biases the shift; a band-limited image does not suffer it. 0: off.
+  double smooth_sigma = 1.0;
+  /// The alignment works on the image minus its Gaussian blur of this sigma (px): the slow
+  /// brightness changes a point meets as it crosses the image (vignetting, shading), which a
+  /// global gain cannot model, are removed. 0: off.
+  double highpass_sigma = 6.0;
+};
+
+struct DirectGeometry {
+  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< working left camera (px)
+  double cx1 = 0;                         ///< right camera's principal point column (px)
+  double baseline = 0;                    ///< m
+};
+
+struct DirectTrackResult {
+  bool ok = false;
+  SE3d T_C_K;           ///< current camera <- keyframe camera
+  int points_in_view = 0;
+  int inliers = 0;      ///< points with a non-zero final weight
+  int iterations = 0;
+  double rms_grey = 0;  ///< weighted residual rms (grey levels)
+  double gain = 1, bias = 0;
+};
+
+class DirectKeyframe {
+ public:
+  /// Selects and triangulates the points of a rectified pair; disparities searched in
+  /// [d_lo, d_hi] (px, without the principal-point offset). Returns the number of points.
+  int build(const ImageViewU8& left, const ImageViewU8& right, const DirectGeometry& g, double d_lo,
+            double d_hi, const DirectOptions& o);
+  int size() const { return static_cast<int>(pts_.size()); }
+  void clear() { pts_.clear(); }
+  /// Aligns the current left image, starting from T_C_K_init.
+  DirectTrackResult track(const ImageViewU8& current, const SE3d& T_C_K_init, const DirectOptions& o) const;
+  /// Median depth of the points (m), 0 when empty.
+  double medianDepth() const;
+
+ private:
+  struct Point {
+    Eigen::Vector3d P;           ///< keyframe camera frame (m)
+    double intensity = 0;        ///< keyframe grey value at the pixel
+    Eigen::Matrix<double, 6, 1> J;  ///< d I_K(pi(exp(xi) P)) / d xi at xi = 0
+  };
+  std::vector<Point> pts_;
+  DirectGeometry g_;
+};
+
+}  // namespace agrivo::stereo_detail
