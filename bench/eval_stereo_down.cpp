@@ -66,11 +66,12 @@ class Sink : public sim::FrameSink {
       run.warnings += run.last.near_speed_limit;
       if (verbose_) {
         const SE2d gt = SE2d::fromSE3(f.T_w_b);
-        std::printf("  %-14s %3zu %-8s x %.5f y %.5f th %.4f | gt %.5f %.5f %.4f h %.4f w %d/%d kf %d %s\n",
+        std::printf("  %-14s %3zu %-8s x %.5f y %.5f th %.4f | gt %.5f %.5f %.4f h %.4f w %d/%d kf %d direct %d %d/%d %s\n",
                     run.name.c_str(), f.index, toString(run.last.status).c_str(),
                     run.last.pose_W_V.x(), run.last.pose_W_V.y(), run.last.pose_W_V.theta(), gt.x(),
                     gt.y(), gt.theta(), run.last.height_m, run.last.windows_used,
-                    run.last.windows_total, run.last.keyframe ? 1 : 0, run.last.message.c_str());
+                    run.last.windows_total, run.last.keyframe ? 1 : 0, run.last.direct_used ? 1 : 0,
+                    run.last.direct_inliers, run.last.direct_points, run.last.message.c_str());
         if (verbose_ && run.name == "default")
           for (const auto& w : run.last.windows)
             std::printf("      win ref (%.0f %.0f) -> (%.2f %.2f) peak %.3f ratio %.2f d %.2f dy %.2f z %.4f %s\n",

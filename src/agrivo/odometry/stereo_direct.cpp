@@ -18,20 +18,29 @@ double median(std::vector<double> v) {
 }
 
 // The image as float, blurred by a Gaussian of sigma px (none for sigma <= 0), minus its
-// blur by highpass px (none for highpass <= 0).
+// blur by highpass px (none for highpass <= 0). The wide blur is taken on the image reduced
+// 4x (area average, then a Gaussian of highpass / 4) and enlarged back bilinearly: the same
+// low-pass to within a fraction of a grey level at a tenth of the cost.
 cv::Mat smoothed(const ImageViewU8& img, double sigma, double highpass) {
   const cv::Mat in(img.height, img.width, CV_8UC1, const_cast<std::uint8_t*>(img.data),
                    static_cast<std::size_t>(img.stride_bytes));
   cv::Mat f;
   in.convertTo(f, CV_32F);
+  cv::Mat low;
   if (highpass > 0) {
-    cv::Mat low;
-    cv::GaussianBlur(f, low, cv::Size(0, 0), highpass, highpass, cv::BORDER_REPLICATE);
-    if (sigma > 0) cv::GaussianBlur(f, f, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
-    f -= low;
-    return f;
+    constexpr int kReduce = 4;
+    cv::Mat small;
+    cv::resize(f, small, cv::Size((img.width + kReduce - 1) / kReduce, (img.height + kReduce - 1) / kReduce), 0,
+               0, cv::INTER_AREA);
+    const double s = std::sqrt(std::max(highpass * highpass / (kReduce * kReduce) - 0.25, 0.25));
+    cv::GaussianBlur(small, small, cv::Size(0, 0), s, s, cv::BORDER_REPLICATE);
+    cv::resize(small, low, f.size(), 0, 0, cv::INTER_LINEAR);
   }
-  if (sigma > 0) cv::GaussianBlur(f, f, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+  if (sigma > 0) {
+    const int k = 2 * static_cast<int>(std::ceil(2.5 * sigma)) + 1;
+    cv::GaussianBlur(f, f, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE);
+  }
+  if (!low.empty()) f -= low;
   return f;
 }
 

@@ -27,7 +27,7 @@ namespace agrivo::stereo_detail {
 
 struct DirectOptions {
   int cell_px = 8;              ///< one point per cell of this side (px)
-  double min_gradient = 8.0;    ///< Sobel gradient magnitude a point needs (grey / px)
+  double min_gradient = 4.0;    ///< Sobel gradient magnitude a point needs (grey / px)
   int stereo_window = 9;        ///< side of the stereo ZNCC window (px, odd)
   double min_stereo_ncc = 0.85;  ///< ZNCC a point's disparity peak needs
   double min_peak_margin = 0.05;  ///< the best other local maximum must be this far below

@@ -8,8 +8,6 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 #include <sstream>
-#include <cstdio>
-#include <cstdlib>
 
 #include "agrivo/camera/undistort.h"
 #include "agrivo/odometry/stereo_direct.h"
@@ -870,13 +868,6 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     const stereo_detail::DirectTrackResult d = direct.track(left, T_C_K0, dopt);
     res.direct_points = d.points_in_view;
     res.direct_inliers = d.inliers;
-    if (std::getenv("AGRIVO_DEBUG_DIRECT")) {
-      const SE3d Td = T_B_R0 * d.T_C_K.inverse() * T_R0_B;
-      const auto lw = T_fit.log(), ld = Td.log();
-      fprintf(stderr, "DBG ok %d pts %d in %d it %d rms %.2f g %.3f b %.2f | win %.5f %.5f %.5f %.5f %.5f %.5f | dir %.5f %.5f %.5f %.5f %.5f %.5f zmed %.4f\n",
-              d.ok, d.points_in_view, d.inliers, d.iterations, d.rms_grey, d.gain, d.bias, lw(0)*1e3, lw(1)*1e3, lw(2)*1e3, lw(3)*1e3, lw(4)*1e3, lw(5)*1e3,
-              ld(0)*1e3, ld(1)*1e3, ld(2)*1e3, ld(3)*1e3, ld(4)*1e3, ld(5)*1e3, direct.medianDepth());
-    }
     if (d.ok) {
       T_fit = T_B_R0 * d.T_C_K.inverse() * T_R0_B;
       res.direct_used = true;
@@ -991,6 +982,11 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     }
     new_kf = stay < opt.keyframe_min_fraction * static_cast<double>(kf.windows.size()) ||
              stay < opt.min_windows + 1 || res.peak_height < opt.keyframe_min_peak;
+    // The direct refinement needs its points in view: a new keyframe before they run out
+    // (fewer than keyframe_min_fraction of the keyframe's, or twice the minimum, are left).
+    if (is_stereo && opt.direct_refinement && opt.estimate_heading && direct.size() > 0)
+      new_kf = new_kf || res.direct_points < 2 * dopt.min_points ||
+               res.direct_points < opt.keyframe_min_fraction * direct.size();
   }
   if (new_kf) {
     makeKeyframe(left, right, ok && 2 * res.windows_used >= res.windows_total);

@@ -155,7 +155,7 @@ struct StereoDownOptions {
   /// Side of the ZNCC window that gives each point its disparity (px, odd, 5..31).
   int direct_stereo_window = 9;
   /// Sobel gradient a point needs (grey levels per px).
-  double direct_min_gradient = 8.0;
+  double direct_min_gradient = 4.0;
 
   // ---- rig ----
   /// The cameras' optical axes must point within this angle of straight down (deg).
