@@ -79,8 +79,16 @@ void BM_StereoDownDefault(benchmark::State& state) {
   runOdometer(state, StereoDownOptions::defaultPreset());
 }
 void BM_StereoDownSeed(benchmark::State& state) { runOdometer(state, StereoDownOptions::seedPreset()); }
+// The default preset without its direct refinement (the window fit alone): what the refinement
+// costs, measured in the same run.
+void BM_StereoDownWindowsOnly(benchmark::State& state) {
+  StereoDownOptions o = StereoDownOptions::defaultPreset();
+  o.direct_refinement = false;
+  runOdometer(state, o);
+}
 
 }  // namespace
 
 BENCHMARK(BM_StereoDownDefault)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_StereoDownSeed)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_StereoDownWindowsOnly)->Unit(benchmark::kMillisecond)->MinTime(3.0);

@@ -29,48 +29,38 @@ std::vector<test::StereoRun> runBoth(sim::Scenario sc, int max_frames = 0) {
 }
 
 TEST(StereoDownAcceptance, LatheFlatAndUneven) {
-  // Issue 5 asks for at most 0.1 % on every track (mean 0.05 %). Measured (default / seed):
-  // soil flat +0.010 % / +0.24 %, sugar beet with weeds uneven -0.222 % / -3.16 % (it was
-  // -0.157 % before the renderer found every leaf crossing, see docs/simulator.md): the flat
-  // track meets the limit, the uneven one does not (see docs/odometry_stereo.md); the uneven
-  // track is guarded at 0.3 % and at five times better than the seed.
+  // Issue 5: at most 0.1 % on every track (mean 0.05 %; the eight tracks are in
+  // bench/eval_stereo_down). Measured (default / seed): soil flat -0.007 % / +0.24 %, sugar
+  // beet with weeds uneven -0.045 % / -3.16 %.
   const auto flat = runBoth(sim::namedScenario("lathe-soil-flat"));
   EXPECT_LT(std::abs(flat[0].distanceError()), 0.001);
   EXPECT_EQ(flat[0].lost(), 0);
   const auto uneven = runBoth(sim::namedScenario("lathe-sugar-beet-weeds-uneven"));
-  EXPECT_LT(std::abs(uneven[0].distanceError()), 0.003);
-  EXPECT_LT(5 * std::abs(uneven[0].distanceError()), std::abs(uneven[1].distanceError()));
+  EXPECT_LT(std::abs(uneven[0].distanceError()), 0.001);
+  EXPECT_LT(10 * std::abs(uneven[0].distanceError()), std::abs(uneven[1].distanceError()));
   EXPECT_EQ(uneven[0].lost(), 0);
 }
 
-// The dynamic test and the field drive met their guards (0.3 %; the issue's 0.5 % and
-// 0.5 deg) only on frames from the renderer's old height-field march, which missed parts of the
-// leaves standing above the soil (2 % of the rays over sugar beet with weeds ended up to 12 mm
-// off any surface; docs/simulator.md). On the corrected frames the default preset measures:
-// dynamic -0.62 % (heading +0.44 deg; seed -1.96 %), field drive's first 1.5 m end point
-// 0.65 % and heading -1.56 deg with one lost frame (seed 2.77 %, -4.6 deg). NOT MET: the
-// windows on leaves bias the planar fit (see docs/odometry_stereo.md). The missing frames are
-// still bridged, which the first test checks.
-TEST(StereoDownAcceptance, Dynamic5HzBridgesTheMissingFrames) {
+TEST(StereoDownAcceptance, Dynamic5HzWithBlurAndMissingFrames) {
+  // Issue 5: at most 0.05 % over 700 mm at 5 Hz with motion blur and three missing frames,
+  // which must be detected and bridged. Measured: -0.028 % (seed -1.96 %), no frame lost.
   const auto runs = runBoth(sim::namedScenario("stereo-dynamic-5hz"));
   int skipped = 0;
   for (const auto& r : runs[0].results) skipped += r.frames_skipped;
   EXPECT_EQ(skipped, 3);
   EXPECT_EQ(runs[0].lost(), 0);
+  EXPECT_LT(std::abs(runs[0].distanceError()), 0.0005);
 }
 
-TEST(StereoDownAcceptance, DISABLED_Dynamic5HzWithBlurAndMissingFrames) {
-  // Issue 5: at most 0.05 %; guarded at 0.3 % (see above: measured -0.62 %).
-  const auto runs = runBoth(sim::namedScenario("stereo-dynamic-5hz"));
-  EXPECT_LT(std::abs(runs[0].distanceError()), 0.003);
-}
-
-TEST(StereoDownAcceptance, DISABLED_FieldDriveFirstMetreAndAHalf) {
-  // Issue 5 (whole 5 m drive): end point at most 0.5 %, heading at most 0.5 deg (see above:
-  // measured 0.65 % and -1.56 deg over the first 1.5 m).
+TEST(StereoDownAcceptance, FieldDriveFirstMetreAndAHalf) {
+  // Issue 5 (the whole 5 m drive, in bench/eval_stereo_down: end point 0.21 %, heading
+  // +0.15 deg): end point at most 0.5 %, heading at most 0.5 deg. The first 1.5 m (91
+  // frames at 30 Hz) keep the test's rendering short. Measured: end point 0.14 %, heading
+  // +0.05 deg, one frame lost and recovered (seed 2.77 %, -4.6 deg).
   const auto runs = runBoth(sim::namedScenario("stereo-field-5m"), 91);
   EXPECT_LT(runs[0].endPointError(), 0.005);
   EXPECT_LT(std::abs(runs[0].headingError()), 0.5 * kDeg);
+  EXPECT_LE(runs[0].lost(), 2);
 }
 
 }  // namespace

@@ -100,23 +100,49 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   const int xr_hi = std::min(R.width - h - 3, static_cast<int>(std::ceil(u - d_lo - off)));
   if (xr_hi - xr_lo < 2) return out;
   const int nc = xr_hi - xr_lo + 1;
+  // ZNCC of every candidate in integers: window sums of R and R^2 by sliding column sums,
+  // the cross sums R . T accumulated for all candidates at once (contiguous, vectorised).
   thread_local std::vector<double> ncc;
+  thread_local std::vector<std::int32_t> acc, col1, col2;
   ncc.assign(static_cast<std::size_t>(nc), -2.0);
-  for (int c = 0; c < nc; ++c) {
-    const int xr = xr_lo + c;
-    double s = 0, ss = 0, st = 0;
-    k = 0;
-    for (int dy = -h; dy <= h; ++dy) {
-      const std::uint8_t* row = R.row(v + dy) + xr - h;
-      for (int dx = 0; dx < n; ++dx, ++k) {
-        const double r = row[dx];
-        s += r;
-        ss += r * r;
-        st += r * tpl[k];
-      }
+  acc.assign(static_cast<std::size_t>(nc), 0);
+  const int span = nc + n - 1;
+  col1.assign(static_cast<std::size_t>(span), 0);
+  col2.assign(static_cast<std::size_t>(span), 0);
+  std::int64_t St = 0, Stt = 0;
+  for (int dy = -h; dy <= h; ++dy) {
+    const std::uint8_t* rrow = R.row(v + dy) + (xr_lo - h);
+    const std::uint8_t* lrow = L.row(v + dy) + (u - h);
+    for (int x = 0; x < span; ++x) {
+      const std::int32_t r = rrow[x];
+      col1[static_cast<std::size_t>(x)] += r;
+      col2[static_cast<std::size_t>(x)] += r * r;
     }
-    const double var = ss - s * s / np;
-    if (var > 1e-9) ncc[static_cast<std::size_t>(c)] = st / std::sqrt(var * tss);
+    for (int dx = 0; dx < n; ++dx) {
+      const std::int32_t t = lrow[dx];
+      St += t;
+      Stt += t * t;
+      const std::uint8_t* rr = rrow + dx;
+      std::int32_t* a = acc.data();
+      for (int c = 0; c < nc; ++c) a[c] += static_cast<std::int32_t>(rr[c]) * t;
+    }
+  }
+  const double var_t = static_cast<double>(np * Stt - St * St);
+  std::int64_t S = 0, SS = 0;
+  for (int x = 0; x < n; ++x) {
+    S += col1[static_cast<std::size_t>(x)];
+    SS += col2[static_cast<std::size_t>(x)];
+  }
+  for (int c = 0; c < nc; ++c) {
+    if (c > 0) {
+      S += col1[static_cast<std::size_t>(c + n - 1)] - col1[static_cast<std::size_t>(c - 1)];
+      SS += col2[static_cast<std::size_t>(c + n - 1)] - col2[static_cast<std::size_t>(c - 1)];
+    }
+    const double var_r = static_cast<double>(np * SS - S * S);
+    if (var_r > 0.5)
+      ncc[static_cast<std::size_t>(c)] =
+          static_cast<double>(np * static_cast<std::int64_t>(acc[static_cast<std::size_t>(c)]) - S * St) /
+          std::sqrt(var_r * var_t);
   }
   int best = 0;
   for (int c = 1; c < nc; ++c)
