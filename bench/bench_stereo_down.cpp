@@ -81,6 +81,12 @@ void BM_StereoDownDefault(benchmark::State& state) {
 void BM_StereoDownSeed(benchmark::State& state) { runOdometer(state, StereoDownOptions::seedPreset()); }
 // The default preset without its direct refinement (the window fit alone): what the refinement
 // costs, measured in the same run.
+// The direct refinement started from the windows' fit on every frame (no fast path).
+void BM_StereoDownWindowsEveryFrame(benchmark::State& state) {
+  StereoDownOptions o = StereoDownOptions::defaultPreset();
+  o.direct_fast_path = false;
+  runOdometer(state, o);
+}
 void BM_StereoDownWindowsOnly(benchmark::State& state) {
   StereoDownOptions o = StereoDownOptions::defaultPreset();
   o.direct_refinement = false;
@@ -91,4 +97,5 @@ void BM_StereoDownWindowsOnly(benchmark::State& state) {
 
 BENCHMARK(BM_StereoDownDefault)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_StereoDownSeed)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_StereoDownWindowsEveryFrame)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_StereoDownWindowsOnly)->Unit(benchmark::kMillisecond)->MinTime(3.0);

@@ -68,10 +68,12 @@ TEST(StereoDown, FlatStraightDefaultSeedAndMono) {
   const sim::Scenario sc = flatScenario(sim::straightDrive(0.3, 0.1));
   const sim::SequenceSimulator simulator(sc);
   const StereoRig rig = test::rigOf(simulator);
+  StereoDownOptions every_frame_windows;
+  every_frame_windows.direct_fast_path = false;  // the windows matched on every frame as well
   StereoDownOdometer def(rig), seed(rig, StereoDownOptions::seedPreset()),
-      mono(rig.cam0, rig.T_B_S0);
-  const auto runs = run(sc, {&def, &seed, &mono});
-  ASSERT_EQ(runs.size(), 3u);
+      mono(rig.cam0, rig.T_B_S0), slow(rig, every_frame_windows);
+  const auto runs = run(sc, {&def, &seed, &mono, &slow});
+  ASSERT_EQ(runs.size(), 4u);
   const StereoRun& d = runs[0];
   EXPECT_EQ(d.results.front().status, TrackingStatus::kInitializing);
   EXPECT_EQ(d.lost(), 0);
@@ -83,8 +85,13 @@ TEST(StereoDown, FlatStraightDefaultSeedAndMono) {
     EXPECT_EQ(r.status, TrackingStatus::kTracking) << k;
     EXPECT_NEAR(r.height_m, 0.453, 0.002) << k;  // flat ground at z = 0, camera at 0.453 m
     EXPECT_NEAR(r.disparity_y_px, 0.0, 0.1);
-    EXPECT_GT(r.peak_height, 0.8);
-    EXPECT_GE(r.windows_used, 6);
+    if (r.windows_used == 0) {  // the fast path: the direct alignment alone
+      EXPECT_TRUE(r.direct_used) << k;
+      EXPECT_GE(r.direct_inliers, 100) << k;
+    } else {
+      EXPECT_GT(r.peak_height, 0.8);
+      EXPECT_GE(r.windows_used, 6);
+    }
     EXPECT_GT(r.quality, 0.3);
     EXPECT_GT(r.step_covariance(0, 0), 0.0);
     EXPECT_LT(r.step_covariance(0, 0), 1e-6);  // < (1 mm)^2
@@ -95,6 +102,15 @@ TEST(StereoDown, FlatStraightDefaultSeedAndMono) {
   EXPECT_TRUE(runs[1].last().used_external_heading);
   EXPECT_LT(std::abs(runs[2].distanceError()), 0.003) << runs[2].distanceError();
   EXPECT_EQ(runs[2].last().height_m, rig.T_B_S0.translation().z());
+  // Windows on every frame, refined by the direct alignment.
+  const StereoRun& w = runs[3];
+  EXPECT_EQ(w.lost(), 0);
+  EXPECT_LT(std::abs(w.distanceError()), 0.001) << w.distanceError();
+  for (std::size_t k = 1; k < w.results.size(); ++k) {
+    EXPECT_GT(w.results[k].peak_height, 0.8) << k;
+    EXPECT_GE(w.results[k].windows_used, 6) << k;
+    EXPECT_TRUE(w.results[k].direct_used) << k;
+  }
 }
 
 TEST(StereoDown, TiltedRigIsHandledThroughTBS) {

@@ -20,6 +20,8 @@ TEST(StereoDownOptions, PresetsAreValidAndDiffer) {
   EXPECT_EQ(s.windows_x * s.windows_y, 1);
   EXPECT_FALSE(s.estimate_heading);
   EXPECT_FALSE(s.keyframes);
+  EXPECT_FALSE(s.direct_refinement);  // the paper's windows only
+  EXPECT_TRUE(StereoDownOptions::defaultPreset().direct_refinement);
   EXPECT_EQ(stereoDownOptionsToYaml(StereoDownOptions::defaultPreset()),
             stereoDownOptionsToYaml(StereoDownOptions{}));
 }
@@ -37,6 +39,18 @@ TEST(StereoDownOptions, InvalidValuesAreNamed) {
   o = {};
   o.min_windows = 1;  // heading estimated: needs two
   EXPECT_FALSE(o.isValid(&why));
+  o = {};
+  o.direct_stereo_window = 8;
+  EXPECT_FALSE(o.isValid(&why));
+  EXPECT_NE(why.find("direct_stereo_window"), std::string::npos);
+  o = {};
+  o.direct_keyframe_rms_ratio = 1.0;
+  EXPECT_FALSE(o.isValid(&why));
+  EXPECT_NE(why.find("direct_keyframe_rms_ratio"), std::string::npos);
+  o = {};
+  o.direct_cell_px = 1;
+  EXPECT_FALSE(o.isValid(&why));
+  EXPECT_NE(why.find("direct_cell_px"), std::string::npos);
 }
 
 TEST(StereoDownConfig, YamlRoundTripAndOverrides) {
@@ -52,6 +66,10 @@ TEST(StereoDownConfig, YamlRoundTripAndOverrides) {
       parseStereoDownOptions("coarse_search_scale: 8\ncoarse_window_size: 21\n", StereoDownOptions{});
   EXPECT_EQ(c.coarse_search_scale, 8);
   EXPECT_EQ(c.coarse_window_size, 21);
+  const StereoDownOptions dr =
+      parseStereoDownOptions("direct_refinement: false\ndirect_min_gradient: 6.5\n", StereoDownOptions{});
+  EXPECT_FALSE(dr.direct_refinement);
+  EXPECT_DOUBLE_EQ(dr.direct_min_gradient, 6.5);
   EXPECT_EQ(stereoDownOptionsToYaml(parseStereoDownOptions(stereoDownOptionsToYaml(c), StereoDownOptions{})),
             stereoDownOptionsToYaml(c));
 

@@ -74,27 +74,17 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   StereoPoint out;
   const int h = o.stereo_window / 2, n = o.stereo_window;
   const int np = n * n;
-  // Template, zero mean.
-  double tpl[32 * 32];
-  double tm = 0;
+  // Texture of the left window along the row (the disparity's direction).
+  double gxx = 0;
   for (int dy = -h; dy <= h; ++dy) {
     const std::uint8_t* row = L.row(v + dy);
-    for (int dx = -h; dx <= h; ++dx) tm += row[u + dx];
-  }
-  tm /= np;
-  double tss = 0, gxx = 0;
-  int k = 0;
-  for (int dy = -h; dy <= h; ++dy) {
-    const std::uint8_t* row = L.row(v + dy);
-    for (int dx = -h; dx <= h; ++dx, ++k) {
-      tpl[k] = row[u + dx] - tm;
-      tss += tpl[k] * tpl[k];
+    for (int dx = -h; dx <= h; ++dx) {
       const double gx = 0.5 * (row[u + dx + 1] - row[u + dx - 1]);
       gxx += gx * gx;
     }
   }
   // Texture along the row (the disparity's direction): at least 3 grey / px rms.
-  if (!(gxx >= 9.0 * np) || !(tss > 1e-9)) return out;
+  if (!(gxx >= 9.0 * np)) return out;
   // Candidate centres in the right image.
   const int xr_lo = std::max(h + 2, static_cast<int>(std::floor(u - d_hi - off)));
   const int xr_hi = std::min(R.width - h - 3, static_cast<int>(std::ceil(u - d_lo - off)));
@@ -128,6 +118,7 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
     }
   }
   const double var_t = static_cast<double>(np * Stt - St * St);
+  if (!(var_t > 0.5)) return out;
   std::int64_t S = 0, SS = 0;
   for (int x = 0; x < n; ++x) {
     S += col1[static_cast<std::size_t>(x)];
@@ -259,6 +250,13 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   return size();
 }
 
+std::vector<Eigen::Vector3d> DirectKeyframe::points() const {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(pts_.size());
+  for (const Point& p : pts_) out.push_back(p.P);
+  return out;
+}
+
 double DirectKeyframe::medianDepth() const {
   std::vector<double> z;
   z.reserve(pts_.size());
@@ -280,6 +278,7 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
   using Vec8 = Eigen::Matrix<double, 8, 1>;
   using Mat8 = Eigen::Matrix<double, 8, 8>;
   double sigma = 0;
+  Eigen::Matrix<double, 6, 6> last_cov = Eigen::Matrix<double, 6, 6>::Identity();
   int it = 0;
   bool converged = false;
   for (; it < o.iterations; ++it) {
@@ -330,8 +329,12 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
     res.rms_grey = wsum > 0 ? std::sqrt(wr2 / wsum) : 0.0;
     if (inliers < o.min_points) return res;
     const Mat8 Hf = Hs.selfadjointView<Eigen::Lower>();
-    const Vec8 delta = Hf.ldlt().solve(gs);
+    const Eigen::LDLT<Mat8> ldlt(Hf);
+    const Vec8 delta = ldlt.solve(gs);
     if (!delta.allFinite()) return res;
+    // Covariance of the twist: the weighted residual variance times the inverse Hessian
+    // (points taken as independent, so optimistic; the gain scales J, hence the a^2).
+    last_cov = (res.rms_grey * res.rms_grey) * ldlt.solve(Mat8::Identity()).topLeftCorner<6, 6>();
     const Eigen::Matrix<double, 6, 1> xi = delta.head<6>();
     T = T * SE3d::exp(xi).inverse();
     a += delta(6);
@@ -345,6 +348,7 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
   res.iterations = it;
   res.T_C_K = T;
   res.gain = a;
+  res.cov_xi = last_cov;
   res.bias = b;
   res.ok = (converged || it == o.iterations) && res.points_in_view >= o.min_points &&
            res.inliers >= o.min_inlier_fraction * res.points_in_view && a > 0.5 && a < 2.0;

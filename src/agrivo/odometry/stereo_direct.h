@@ -18,6 +18,7 @@
 // Internal to agrivo::odometry; pixels and geometry of the working (rectified) left camera.
 
 #include <Eigen/Core>
+#include <Eigen/Cholesky>
 #include <vector>
 
 #include "agrivo/core/image_view.h"
@@ -59,6 +60,9 @@ struct DirectTrackResult {
   int iterations = 0;
   double rms_grey = 0;  ///< weighted residual rms (grey levels)
   double gain = 1, bias = 0;
+  /// Covariance of the final twist xi (rho, phi) of T_C_K <- T_C_K exp(-xi), i.e. of a
+  /// perturbation exp(xi) applied to the keyframe camera's points (m, rad).
+  Eigen::Matrix<double, 6, 6> cov_xi = Eigen::Matrix<double, 6, 6>::Identity();
 };
 
 class DirectKeyframe {
@@ -71,6 +75,8 @@ class DirectKeyframe {
   void clear() { pts_.clear(); }
   /// Aligns the current left image, starting from T_C_K_init.
   DirectTrackResult track(const ImageViewU8& current, const SE3d& T_C_K_init, const DirectOptions& o) const;
+  /// The points in the keyframe camera frame (m).
+  std::vector<Eigen::Vector3d> points() const;
   /// Median depth of the points (m), 0 when empty.
   double medianDepth() const;
 

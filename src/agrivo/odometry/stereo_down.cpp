@@ -43,6 +43,7 @@ StereoDownOptions StereoDownOptions::seedPreset() {
   o.keyframe_min_peak = 0.0;
   o.stereo_lr_check_px = 0.0;
   o.direct_refinement = false;
+  o.direct_fast_path = false;
   return o;
 }
 
@@ -100,6 +101,8 @@ bool StereoDownOptions::isValid(std::string* why) const {
   if (estimate_heading && min_windows < 2)
     return fail("min_windows must be >= 2 when the heading is estimated");
   if (direct_cell_px < 2 || direct_cell_px > 64) return fail("direct_cell_px must be in [2, 64]");
+  if (!(direct_keyframe_rms_ratio > 1.0) || !fin(direct_keyframe_rms_ratio))
+    return fail("direct_keyframe_rms_ratio must be > 1");
   if (direct_stereo_window < 5 || direct_stereo_window > 31 || direct_stereo_window % 2 == 0)
     return fail("direct_stereo_window must be odd and in [5, 31]");
   if (!(direct_min_gradient > 0.0) || !fin(direct_min_gradient))
@@ -241,6 +244,8 @@ struct StereoDownOdometer::Impl {
   stereo_detail::DirectKeyframe direct;
   stereo_detail::DirectOptions dopt;
   stereo_detail::DirectGeometry dgeom;
+  double direct_ground_z = 0.0;  ///< median body z of the direct points in the keyframe (m)
+  double direct_first_rms = 0.0;  ///< residual rms of the first frame aligned to the keyframe
 
   void checkGround(const SE3d& T_B_S, const char* which) const {
     const Eigen::Vector3d axis = T_B_S.rotation() * Eigen::Vector3d::UnitZ();
@@ -434,6 +439,7 @@ struct StereoDownOdometer::Impl {
       last_disparity = s / static_cast<double>(kf.windows.size());
     }
     direct.clear();
+    direct_first_rms = 0.0;
     if (is_stereo && opt.direct_refinement && opt.estimate_heading) {
       // Points' disparities searched from 0.75 x the windows' smallest to 1.3 x their largest
       // (plants above, holes below the windows' centres), within the height range.
@@ -448,7 +454,11 @@ struct StereoDownOdometer::Impl {
         lo = std::max(d_min, 0.75 * wlo);
         hi = std::min(d_max, 1.3 * whi);
       }
-      if (hi > lo) direct.build(left, right, dgeom, lo, hi, dopt);
+      if (hi > lo && direct.build(left, right, dgeom, lo, hi, dopt) > 0) {
+        std::vector<double> z;
+        for (const Eigen::Vector3d& P : direct.points()) z.push_back((T_B_R0 * P).z());
+        direct_ground_z = median(z);
+      }
     }
   }
 
@@ -548,6 +558,75 @@ struct StereoDownOdometer::Impl {
   int inWidth = 0, inHeight = 0;
 
   /// Median vertical distance between the left camera and the keyframe's ground points (m).
+  /// The fast path's step: the direct alignment d of the current frame, accepted.
+  void directStep(const stereo_detail::DirectTrackResult& d, double dt, const ImageViewU8& left,
+                  const ImageViewU8& right, StereoDownResult* res) {
+    const SE3d T_R0_B = T_B_R0.inverse();
+    const SE3d T_W_Vprev = T_W_V;
+    const SE2d pose2_prev = pose2;
+    T_K_V = T_B_R0 * d.T_C_K.inverse() * T_R0_B;
+    res->status = TrackingStatus::kTracking;
+    res->direct_used = true;
+    res->direct_points = d.points_in_view;
+    res->direct_inliers = d.inliers;
+    res->features_used = d.inliers;
+    res->features_rejected = d.points_in_view - d.inliers;
+    res->quality = d.points_in_view > 0 ? static_cast<double>(d.inliers) / d.points_in_view : 0.0;
+    res->height_m = (T_K_V * T_B_R0).translation().z() - direct_ground_z;
+    // Covariance: the twist's, as a left perturbation of T_K_V in the keyframe body frame
+    // (adjoint of T_B_R0), to (x, y, theta), then into the previous vehicle frame.
+    Eigen::Matrix<double, 6, 6> Ad = Eigen::Matrix<double, 6, 6>::Zero();
+    const Eigen::Matrix3d Rb = T_B_R0.rotation();
+    Ad.topLeftCorner<3, 3>() = Rb;
+    Ad.topRightCorner<3, 3>() = skew(T_B_R0.translation()) * Rb;
+    Ad.bottomRightCorner<3, 3>() = Rb;
+    const Eigen::Vector3d t = T_K_V.translation();
+    Eigen::Matrix<double, 3, 6> Jp;
+    Jp << 1, 0, 0, 0, t.z(), -t.y(), 0, 1, 0, -t.z(), 0, t.x(), 0, 0, 0, 0, 0, 1;
+    const Eigen::Matrix3d cov = Jp * Ad * d.cov_xi * Ad.transpose() * Jp.transpose();
+    const double th = SE2d::fromSE3(kf.T_W_K.inverse() * T_W_Vprev).theta();
+    Eigen::Matrix3d Rt = Eigen::Matrix3d::Identity();
+    Rt.topLeftCorner<2, 2>() = Eigen::Rotation2Dd(-th).toRotationMatrix();
+    res->step_covariance = Rt * cov * Rt.transpose();
+
+    T_W_V = kf.T_W_K * T_K_V;
+    pose2 = SE2d::fromSE3(T_W_V);
+    res->step = pose2_prev.inverse() * pose2;
+    since_mark.add(res->step, pose2);
+    res->speed_mps = res->step.translation().norm() / dt;
+    const double z_min = last_depth > 0 ? last_depth : opt.min_height_m;
+    res->v_max_mps = (1.0 / dt) * z_min * opt.initial_search_radius_px / fx;
+    res->near_speed_limit = res->speed_mps > opt.speed_warning_fraction * res->v_max_mps;
+    last_step = T_W_Vprev.inverse() * T_W_V;
+    last_dt = dt;
+    have_velocity = true;
+
+    // Keyframe: the windows' rule (for the fallback) on all of the keyframe's windows, and the
+    // points' rule.
+    if (direct_first_rms <= 0) direct_first_rms = d.rms_grey;
+    bool new_kf = !opt.keyframes || res->direct_points < 2 * dopt.min_points ||
+                  res->direct_points < opt.keyframe_min_fraction * direct.size() ||
+                  d.rms_grey > opt.direct_keyframe_rms_ratio * direct_first_rms;
+    if (!new_kf) {
+      const SE3d T_next = T_K_V * last_step;
+      const int half = opt.window_size / 2;
+      const int margin = half + opt.search_radius_px + 2;
+      int stay = 0;
+      for (const KfWindow& w : kf.windows) {
+        const Eigen::Vector3d p_R0 = T_R0_B * (T_next.inverse() * w.p_K);
+        if (p_R0.z() <= 0) continue;
+        const double u = fx * p_R0.x() / p_R0.z() + cx, v = fy * p_R0.y() / p_R0.z() + cy;
+        if (u >= margin && v >= margin && u < width - margin && v < height - margin) ++stay;
+      }
+      new_kf = stay < opt.keyframe_min_fraction * static_cast<double>(kf.windows.size()) ||
+               stay < opt.min_windows + 1;
+    }
+    if (new_kf) {
+      makeKeyframe(left, right, true);
+      res->keyframe = true;
+    }
+  }
+
   double heightFromKeyframe() const {
     std::vector<double> h;
     for (const auto& w : kf.windows) h.push_back(T_B_R0.translation().z() - w.p_K.z());
@@ -621,6 +700,17 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
   radius = std::min(radius, 256);
   res.search_radius_px = radius;
   res.windows_total = static_cast<int>(kf.windows.size());
+
+  // Fast path: with a prediction, the direct alignment from it alone.
+  if (predicted && is_stereo && opt.estimate_heading && opt.direct_refinement && opt.direct_fast_path &&
+      direct.size() > 0) {
+    const stereo_detail::DirectTrackResult d =
+        direct.track(left, T_B_R0.inverse() * T_K_Vpred.inverse() * T_B_R0, dopt);
+    if (d.ok) {
+      directStep(d, dt, left, right, &res);
+      return finish(res);
+    }
+  }
 
   const GateOptions gate{opt.gate_range, opt.gate_distance_weight};
   const SE3d T_R0_B = T_B_R0.inverse();

@@ -150,6 +150,15 @@ struct StereoDownOptions {
   /// the soil have two depths; single pixels rarely do, and those that are wrong lose their
   /// weight. Seed: false. Stereo only (mono mode: ignored).
   bool direct_refinement = true;
+  /// With a motion prediction, align directly from it and match the windows only when that
+  /// fails (no prediction, too few points, no convergence): the windows' NCC searches are
+  /// most of the time otherwise. False: every frame matches the windows, and the direct
+  /// alignment starts from their fit.
+  bool direct_fast_path = true;
+  /// Fast path: a new keyframe when a frame's residual rms exceeds this multiple of the
+  /// first frame's against the same keyframe (the view has changed: parallax of plants,
+  /// occlusions; the windows' keyframe_min_peak rule is not evaluated on the fast path).
+  double direct_keyframe_rms_ratio = 1.5;
   /// Side of the cells that each give the direct refinement at most one point (px).
   int direct_cell_px = 8;
   /// Side of the ZNCC window that gives each point its disparity (px, odd, 5..31).
