@@ -30,8 +30,8 @@ std::vector<test::StereoRun> runBoth(sim::Scenario sc, int max_frames = 0) {
 
 TEST(StereoDownAcceptance, LatheFlatAndUneven) {
   // Issue 5: at most 0.1 % on every track (mean 0.05 %; the eight tracks are in
-  // bench/eval_stereo_down). Measured (default / seed): soil flat -0.009 % / +0.24 %, sugar
-  // beet with weeds uneven -0.015 % / -3.16 %.
+  // bench/eval_stereo_down). Measured (default / seed): soil flat -0.014 % / +0.24 %, sugar
+  // beet with weeds uneven -0.017 % / -3.16 %.
   const auto flat = runBoth(sim::namedScenario("lathe-soil-flat"));
   EXPECT_LT(std::abs(flat[0].distanceError()), 0.001);
   EXPECT_EQ(flat[0].lost(), 0);
@@ -43,7 +43,7 @@ TEST(StereoDownAcceptance, LatheFlatAndUneven) {
 
 TEST(StereoDownAcceptance, Dynamic5HzWithBlurAndMissingFrames) {
   // Issue 5: at most 0.05 % over 700 mm at 5 Hz with motion blur and three missing frames,
-  // which must be detected and bridged. Measured: -0.035 % (seed -1.96 %), no frame lost.
+  // which must be detected and bridged. Measured: -0.036 % (seed -1.96 %), no frame lost.
   const auto runs = runBoth(sim::namedScenario("stereo-dynamic-5hz"));
   int skipped = 0;
   for (const auto& r : runs[0].results) skipped += r.frames_skipped;
@@ -53,10 +53,10 @@ TEST(StereoDownAcceptance, Dynamic5HzWithBlurAndMissingFrames) {
 }
 
 TEST(StereoDownAcceptance, FieldDriveFirstMetreAndAHalf) {
-  // Issue 5 (the whole 5 m drive, in bench/eval_stereo_down: end point 0.14 %, heading
-  // +0.10 deg): end point at most 0.5 %, heading at most 0.5 deg. The first 1.5 m (91
-  // frames at 30 Hz) keep the test's rendering short. Measured: end point 0.07 %, heading
-  // +0.06 deg, no frame lost (seed 2.77 %, -4.6 deg).
+  // Issue 5 (the whole 5 m drive, in bench/eval_stereo_down: end point 0.12 %, heading
+  // +0.02 deg): end point at most 0.5 %, heading at most 0.5 deg. The first 1.5 m (91
+  // frames at 30 Hz) keep the test's rendering short. Measured: end point 0.06 %, heading
+  // +0.00 deg, no frame lost (seed 2.77 %, -4.6 deg).
   const auto runs = runBoth(sim::namedScenario("stereo-field-5m"), 91);
   EXPECT_LT(runs[0].endPointError(), 0.005);
   EXPECT_LT(std::abs(runs[0].headingError()), 0.5 * kDeg);

@@ -86,8 +86,10 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   // Texture along the row (the disparity's direction): at least 3 grey / px rms.
   if (!(gxx >= 9.0 * np)) return out;
   // Candidate centres in the right image.
-  const int xr_lo = std::max(h + 2, static_cast<int>(std::floor(u - d_hi - off)));
-  const int xr_hi = std::min(R.width - h - 3, static_cast<int>(std::ceil(u - d_lo - off)));
+  // (The refinement below reads up to 1.5 px of shift, 1 px of gradient and 1 px of
+  // interpolation beyond the window: 4 px of margin on each side.)
+  const int xr_lo = std::max(h + 4, static_cast<int>(std::floor(u - d_hi - off)));
+  const int xr_hi = std::min(R.width - h - 5, static_cast<int>(std::ceil(u - d_lo - off)));
   if (xr_hi - xr_lo < 2) return out;
   const int nc = xr_hi - xr_lo + 1;
   // ZNCC of every candidate in integers: window sums of R and R^2 by sliding column sums,
@@ -200,7 +202,7 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   g_ = g;
   const int W = left.width, H = left.height;
   const int h = o.stereo_window / 2;
-  const int margin = h + 2;
+  const int margin = h + 4;  // the refinement's reads around the left window too
   const double off = g.cx - g.cx1;
   const double min_g2 = o.min_gradient * o.min_gradient;
   const cv::Mat ls = smoothed(left, o.smooth_sigma, o.highpass_sigma);
