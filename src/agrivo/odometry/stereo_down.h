@@ -17,6 +17,9 @@
 // from the last motion; each window gives a 3D point p_B in the keyframe and in the current
 // body frame, and a robust rigid fit T_K_V (keyframe <- current) over them gives the step,
 // the heading change and the roll / pitch / height change; the camera tilt comes from T_BS.
+// That fit is then refined by aligning the keyframe's high-gradient pixels, each with its own
+// stereo depth, photometrically with the current image (stereo_direct.h); with a motion
+// prediction the alignment starts from it and the windows are matched only when it fails.
 //
 // Mono-downward mode (an optical mouse): one camera, the ground the plane z_B = 0 seen
 // through T_BS (fixed, calibrated height), an SE(2) fit over the windows.
