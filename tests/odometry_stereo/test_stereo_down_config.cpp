@@ -48,6 +48,10 @@ TEST(StereoDownOptions, InvalidValuesAreNamed) {
   EXPECT_FALSE(o.isValid(&why));
   EXPECT_NE(why.find("direct_keyframe_rms_ratio"), std::string::npos);
   o = {};
+  o.direct_highpass_sigma = -1.0;
+  EXPECT_FALSE(o.isValid(&why));
+  EXPECT_NE(why.find("direct_highpass_sigma"), std::string::npos);
+  o = {};
   o.direct_cell_px = 1;
   EXPECT_FALSE(o.isValid(&why));
   EXPECT_NE(why.find("direct_cell_px"), std::string::npos);

@@ -79,6 +79,7 @@ const std::vector<Field>& fields() {
       field("direct_cell_px", &O::direct_cell_px),
       field("direct_stereo_window", &O::direct_stereo_window),
       field("direct_min_gradient", &O::direct_min_gradient),
+      field("direct_highpass_sigma", &O::direct_highpass_sigma),
       field("max_tilt_deg", &O::max_tilt_deg),
       field("speed_warning_fraction", &O::speed_warning_fraction),
   };

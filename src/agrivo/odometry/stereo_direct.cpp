@@ -8,7 +8,6 @@
 #include <opencv2/imgproc.hpp>
 
 namespace agrivo::stereo_detail {
-namespace {
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -17,31 +16,30 @@ double median(std::vector<double> v) {
   return v[m];
 }
 
-// The image as float, blurred by a Gaussian of sigma px (none for sigma <= 0), minus its
-// blur by highpass px (none for highpass <= 0). The wide blur is taken on the image reduced
-// 4x (area average, then a Gaussian of highpass / 4) and enlarged back bilinearly: the same
-// low-pass to within a fraction of a grey level at a tenth of the cost.
-cv::Mat smoothed(const ImageViewU8& img, double sigma, double highpass) {
+namespace {
+
+// The image as float into f, blurred by a Gaussian of sigma px (none for sigma <= 0), minus
+// its blur by highpass px (none for highpass <= 0). The wide blur is taken on the image
+// reduced 4x (area average, then a Gaussian of highpass / 4) and enlarged back bilinearly:
+// the same low-pass to within a fraction of a grey level at a tenth of the cost. small and
+// low are work buffers (kept by the caller, so that no frame allocates them again).
+void smoothed(const ImageViewU8& img, double sigma, double highpass, cv::Mat* f, cv::Mat* small, cv::Mat* low) {
   const cv::Mat in(img.height, img.width, CV_8UC1, const_cast<std::uint8_t*>(img.data),
                    static_cast<std::size_t>(img.stride_bytes));
-  cv::Mat f;
-  in.convertTo(f, CV_32F);
-  cv::Mat low;
+  in.convertTo(*f, CV_32F);
   if (highpass > 0) {
     constexpr int kReduce = 4;
-    cv::Mat small;
-    cv::resize(f, small, cv::Size((img.width + kReduce - 1) / kReduce, (img.height + kReduce - 1) / kReduce), 0,
-               0, cv::INTER_AREA);
+    cv::resize(*f, *small, cv::Size((img.width + kReduce - 1) / kReduce, (img.height + kReduce - 1) / kReduce),
+               0, 0, cv::INTER_AREA);
     const double s = std::sqrt(std::max(highpass * highpass / (kReduce * kReduce) - 0.25, 0.25));
-    cv::GaussianBlur(small, small, cv::Size(0, 0), s, s, cv::BORDER_REPLICATE);
-    cv::resize(small, low, f.size(), 0, 0, cv::INTER_LINEAR);
+    cv::GaussianBlur(*small, *small, cv::Size(0, 0), s, s, cv::BORDER_REPLICATE);
+    cv::resize(*small, *low, f->size(), 0, 0, cv::INTER_LINEAR);
   }
   if (sigma > 0) {
     const int k = 2 * static_cast<int>(std::ceil(2.5 * sigma)) + 1;
-    cv::GaussianBlur(f, f, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(*f, *f, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE);
   }
-  if (!low.empty()) f -= low;
-  return f;
+  if (highpass > 0) *f -= *low;
 }
 
 // Bilinear grey value at (x, y); the caller keeps (x, y) inside [0, w-1) x [0, h-1).
@@ -205,23 +203,20 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   const int margin = h + 4;  // the refinement's reads around the left window too
   const double off = g.cx - g.cx1;
   const double min_g2 = o.min_gradient * o.min_gradient;
-  const cv::Mat ls = smoothed(left, o.smooth_sigma, o.highpass_sigma);
-  auto sobel = [&](int u, int v, double* gx, double* gy) {
-    const float* a = ls.ptr<float>(v - 1) + u;
-    const float* m = ls.ptr<float>(v) + u;
-    const float* c = ls.ptr<float>(v + 1) + u;
-    *gx = static_cast<double>((a[1] - a[-1]) + 2 * (m[1] - m[-1]) + (c[1] - c[-1])) / 8.0;
-    *gy = static_cast<double>((c[-1] - a[-1]) + 2 * (c[0] - a[0]) + (c[1] - a[1])) / 8.0;
-  };
+  smoothed(left, o.smooth_sigma, o.highpass_sigma, &work_.image, &work_.small, &work_.low);
+  const cv::Mat& ls = work_.image;
+  cv::Sobel(ls, work_.gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
+  cv::Sobel(ls, work_.gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
   const int cell = o.cell_px;
   for (int y0 = margin; y0 + cell <= H - margin; y0 += cell) {
     for (int x0 = margin; x0 + cell <= W - margin; x0 += cell) {
       int bu = -1, bv = -1;
       double best = min_g2, bgx = 0, bgy = 0;
-      for (int v = y0; v < y0 + cell; ++v)
+      for (int v = y0; v < y0 + cell; ++v) {
+        const float* gxr = work_.gx.ptr<float>(v);
+        const float* gyr = work_.gy.ptr<float>(v);
         for (int u = x0; u < x0 + cell; ++u) {
-          double gx, gy;
-          sobel(u, v, &gx, &gy);
+          const double gx = static_cast<double>(gxr[u]), gy = static_cast<double>(gyr[u]);
           const double m2 = gx * gx + gy * gy;
           if (m2 > best) {
             best = m2;
@@ -231,6 +226,7 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
             bgy = gy;
           }
         }
+      }
       if (bu < 0) continue;
       const StereoPoint sp = matchPoint(left, right, bu, bv, off, d_lo, d_hi, o);
       if (!sp.ok) continue;
@@ -259,30 +255,24 @@ std::vector<Eigen::Vector3d> DirectKeyframe::points() const {
   return out;
 }
 
-double DirectKeyframe::medianDepth() const {
-  std::vector<double> z;
-  z.reserve(pts_.size());
-  for (const Point& p : pts_) z.push_back(p.P.z());
-  return median(z);
-}
-
 DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& T_C_K_init,
-                                        const DirectOptions& o) const {
+                                        const DirectOptions& o) {
+  using Vec8 = Eigen::Matrix<double, 8, 1>;
+  using Mat8 = Eigen::Matrix<double, 8, 8>;
   DirectTrackResult res;
-  const cv::Mat cur = smoothed(current, o.smooth_sigma, o.highpass_sigma);
+  smoothed(current, o.smooth_sigma, o.highpass_sigma, &work_.image, &work_.small, &work_.low);
+  const cv::Mat& cur = work_.image;
   SE3d T = T_C_K_init;
   double a = 1.0, b = 0.0;
   const int W = cur.cols, H = cur.rows;
-  std::vector<double> r(pts_.size());
-  std::vector<char> in(pts_.size());
-  std::vector<double> absr;
+  std::vector<double>& r = work_.residual;
+  std::vector<char>& in = work_.in_view;
+  std::vector<double>& absr = work_.abs_residual;
+  r.resize(pts_.size());
+  in.resize(pts_.size());
   absr.reserve(pts_.size());
-  using Vec8 = Eigen::Matrix<double, 8, 1>;
-  using Mat8 = Eigen::Matrix<double, 8, 8>;
-  double sigma = 0;
-  Eigen::Matrix<double, 6, 6> last_cov = Eigen::Matrix<double, 6, 6>::Identity();
+  Mat8 H_last = Mat8::Identity();  // the last iteration's Hessian (its inverse: the covariance)
   int it = 0;
-  bool converged = false;
   for (; it < o.iterations; ++it) {
     const Eigen::Matrix3d R = T.rotation();
     const Eigen::Vector3d t = T.translation();
@@ -299,7 +289,7 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
     }
     res.points_in_view = static_cast<int>(absr.size());
     if (res.points_in_view < o.min_points) return res;
-    sigma = std::max(0.5, 1.4826 * median(absr));
+    const double sigma = std::max(0.5, 1.4826 * median(absr));
     const bool tukey = it >= 3;
     const double c = tukey ? o.tukey_sigma * sigma : 1.345 * sigma;
     Mat8 Hs = Mat8::Zero();
@@ -330,30 +320,29 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
     res.inliers = inliers;
     res.rms_grey = wsum > 0 ? std::sqrt(wr2 / wsum) : 0.0;
     if (inliers < o.min_points) return res;
-    const Mat8 Hf = Hs.selfadjointView<Eigen::Lower>();
-    const Eigen::LDLT<Mat8> ldlt(Hf);
-    const Vec8 delta = ldlt.solve(gs);
+    H_last = Hs.selfadjointView<Eigen::Lower>();
+    const Vec8 delta = H_last.ldlt().solve(gs);
     if (!delta.allFinite()) return res;
-    // Covariance of the twist: the weighted residual variance times the inverse Hessian
-    // (points taken as independent, so optimistic; the gain scales J, hence the a^2).
-    last_cov = (res.rms_grey * res.rms_grey) * ldlt.solve(Mat8::Identity()).topLeftCorner<6, 6>();
     const Eigen::Matrix<double, 6, 1> xi = delta.head<6>();
     T = T * SE3d::exp(xi).inverse();
     a += delta(6);
     b += delta(7);
-    if (tukey && xi.head<3>().norm() < 1e-7 && xi.tail<3>().norm() < 1e-7) {
-      converged = true;
+    if (tukey && xi.head<3>().norm() < 1e-7 && xi.tail<3>().norm() < 1e-7) {  // converged
       ++it;
       break;
     }
   }
+  // Every exit above returns not ok; here the loop converged or used all its iterations
+  // (accepted too: the last steps are then tiny, not a divergence, on the sequences seen).
   res.iterations = it;
   res.T_C_K = T;
   res.gain = a;
-  res.cov_xi = last_cov;
   res.bias = b;
-  res.ok = (converged || it == o.iterations) && res.points_in_view >= o.min_points &&
-           res.inliers >= o.min_inlier_fraction * res.points_in_view && a > 0.5 && a < 2.0;
+  // Covariance of the twist: the weighted residual variance times the inverse Hessian (the
+  // points taken as independent, so optimistic).
+  res.cov_xi = (res.rms_grey * res.rms_grey) * H_last.ldlt().solve(Mat8::Identity()).topLeftCorner<6, 6>();
+  res.ok = res.points_in_view >= o.min_points && res.inliers >= o.min_inlier_fraction * res.points_in_view &&
+           a > 0.5 && a < 2.0;
   return res;
 }
 

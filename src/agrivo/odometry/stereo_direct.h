@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Cholesky>
+#include <opencv2/core.hpp>
 #include <vector>
 
 #include "agrivo/core/image_view.h"
@@ -45,6 +46,9 @@ struct DirectOptions {
   /// global gain cannot model, are removed. 0: off.
   double highpass_sigma = 6.0;
 };
+
+/// Median (the upper one of an even count; 0 for none), shared by the stereo odometer.
+double median(std::vector<double> v);
 
 struct DirectGeometry {
   double fx = 0, fy = 0, cx = 0, cy = 0;  ///< working left camera (px)
@@ -73,12 +77,11 @@ class DirectKeyframe {
             double d_hi, const DirectOptions& o);
   int size() const { return static_cast<int>(pts_.size()); }
   void clear() { pts_.clear(); }
-  /// Aligns the current left image, starting from T_C_K_init.
-  DirectTrackResult track(const ImageViewU8& current, const SE3d& T_C_K_init, const DirectOptions& o) const;
+  /// Aligns the current left image, starting from T_C_K_init. (Not const: it reuses the
+  /// object's work buffers, so one object serves one thread.)
+  DirectTrackResult track(const ImageViewU8& current, const SE3d& T_C_K_init, const DirectOptions& o);
   /// The points in the keyframe camera frame (m).
   std::vector<Eigen::Vector3d> points() const;
-  /// Median depth of the points (m), 0 when empty.
-  double medianDepth() const;
 
  private:
   struct Point {
@@ -88,6 +91,13 @@ class DirectKeyframe {
   };
   std::vector<Point> pts_;
   DirectGeometry g_;
+  // Work buffers of build() and track(), kept between frames so that none allocates them.
+  struct Work {
+    cv::Mat image, small, low;  ///< the band-passed image and its low-pass stages
+    cv::Mat gx, gy;             ///< the keyframe's Sobel gradients (grey / px)
+    std::vector<double> residual, abs_residual;
+    std::vector<char> in_view;
+  } work_;
 };
 
 }  // namespace agrivo::stereo_detail

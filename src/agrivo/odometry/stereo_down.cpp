@@ -10,9 +10,9 @@
 #include <sstream>
 
 #include "agrivo/camera/undistort.h"
-#include "agrivo/odometry/stereo_direct.h"
 #include "agrivo/core/check.h"
 #include "agrivo/core/error.h"
+#include "agrivo/odometry/stereo_direct.h"
 #include "agrivo/odometry/stereo_match.h"
 
 namespace agrivo {
@@ -107,6 +107,8 @@ bool StereoDownOptions::isValid(std::string* why) const {
     return fail("direct_stereo_window must be odd and in [5, 31]");
   if (!(direct_min_gradient > 0.0) || !fin(direct_min_gradient))
     return fail("direct_min_gradient must be > 0");
+  if (!(direct_highpass_sigma >= 0.0 && direct_highpass_sigma <= 100.0))
+    return fail("direct_highpass_sigma must be in [0, 100]");
   if (!(max_tilt_deg > 0.0 && max_tilt_deg < 80.0)) return fail("max_tilt_deg must be in (0, 80)");
   if (!(speed_warning_fraction > 0.0) || !fin(speed_warning_fraction))
     return fail("speed_warning_fraction must be > 0");
@@ -124,12 +126,7 @@ constexpr double kSigmaPx = 0.1;
 
 SE3d scaleMotion(const SE3d& T, double s) { return SE3d::exp(s * T.log()); }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const std::size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
-  return v[m];
-}
+using stereo_detail::median;
 
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;
@@ -246,6 +243,40 @@ struct StereoDownOdometer::Impl {
   stereo_detail::DirectGeometry dgeom;
   double direct_ground_z = 0.0;  ///< median body z of the direct points in the keyframe (m)
   double direct_first_rms = 0.0;  ///< residual rms of the first frame aligned to the keyframe
+
+  /// Whether the direct refinement runs (stereo, heading estimated, option on).
+  bool directOn() const { return is_stereo && opt.estimate_heading && opt.direct_refinement; }
+
+  /// The direct refinement needs its points in view: a new keyframe before they run out
+  /// (fewer than keyframe_min_fraction of the keyframe's, or twice the minimum, are left).
+  bool directPointsRunOut(int points_in_view) const {
+    return directOn() && direct.size() > 0 &&
+           (points_in_view < 2 * dopt.min_points || points_in_view < opt.keyframe_min_fraction * direct.size());
+  }
+
+  /// How many of the keyframe points p_K (body frame) stay inside the image, with the
+  /// window's and the search's margin, at the keyframe-to-vehicle pose T_next.
+  int windowsStaying(const SE3d& T_next, const std::vector<const Eigen::Vector3d*>& p_K) const {
+    const SE3d T_R0_B = T_B_R0.inverse();
+    const int margin = opt.window_size / 2 + opt.search_radius_px + 2;
+    int stay = 0;
+    for (const Eigen::Vector3d* p : p_K) {
+      const Eigen::Vector3d p_R0 = T_R0_B * (T_next.inverse() * *p);
+      if (p_R0.z() <= 0) continue;
+      const double u = fx * p_R0.x() / p_R0.z() + cx, v = fy * p_R0.y() / p_R0.z() + cy;
+      if (u >= margin && v >= margin && u < width - margin && v < height - margin) ++stay;
+    }
+    return stay;
+  }
+
+  /// A covariance of (x, y, theta) of T_K_V rotated into the previous vehicle frame (the
+  /// step's frame).
+  Eigen::Matrix3d intoPreviousFrame(const Eigen::Matrix3d& cov_K, const SE3d& T_W_Vprev) const {
+    const double th = SE2d::fromSE3(kf.T_W_K.inverse() * T_W_Vprev).theta();
+    Eigen::Matrix3d Rt = Eigen::Matrix3d::Identity();
+    Rt.topLeftCorner<2, 2>() = Eigen::Rotation2Dd(-th).toRotationMatrix();
+    return Rt * cov_K * Rt.transpose();
+  }
 
   void checkGround(const SE3d& T_B_S, const char* which) const {
     const Eigen::Vector3d axis = T_B_S.rotation() * Eigen::Vector3d::UnitZ();
@@ -440,7 +471,7 @@ struct StereoDownOdometer::Impl {
     }
     direct.clear();
     direct_first_rms = 0.0;
-    if (is_stereo && opt.direct_refinement && opt.estimate_heading) {
+    if (directOn()) {
       // Points' disparities searched from 0.75 x the windows' smallest to 1.3 x their largest
       // (plants above, holes below the windows' centres), within the height range.
       const double d_min = fx * baseline / opt.max_height_m, d_max = fx * baseline / opt.min_height_m;
@@ -557,7 +588,6 @@ struct StereoDownOdometer::Impl {
   }
   int inWidth = 0, inHeight = 0;
 
-  /// Median vertical distance between the left camera and the keyframe's ground points (m).
   /// The fast path's step: the direct alignment d of the current frame, accepted.
   void directStep(const stereo_detail::DirectTrackResult& d, double dt, const ImageViewU8& left,
                   const ImageViewU8& right, StereoDownResult* res) {
@@ -583,11 +613,7 @@ struct StereoDownOdometer::Impl {
     const Eigen::Vector3d t = T_K_V.translation();
     Eigen::Matrix<double, 3, 6> Jp;
     Jp << 1, 0, 0, 0, t.z(), -t.y(), 0, 1, 0, -t.z(), 0, t.x(), 0, 0, 0, 0, 0, 1;
-    const Eigen::Matrix3d cov = Jp * Ad * d.cov_xi * Ad.transpose() * Jp.transpose();
-    const double th = SE2d::fromSE3(kf.T_W_K.inverse() * T_W_Vprev).theta();
-    Eigen::Matrix3d Rt = Eigen::Matrix3d::Identity();
-    Rt.topLeftCorner<2, 2>() = Eigen::Rotation2Dd(-th).toRotationMatrix();
-    res->step_covariance = Rt * cov * Rt.transpose();
+    res->step_covariance = intoPreviousFrame(Jp * Ad * d.cov_xi * Ad.transpose() * Jp.transpose(), T_W_Vprev);
 
     T_W_V = kf.T_W_K * T_K_V;
     pose2 = SE2d::fromSE3(T_W_V);
@@ -604,20 +630,12 @@ struct StereoDownOdometer::Impl {
     // Keyframe: the windows' rule (for the fallback) on all of the keyframe's windows, and the
     // points' rule.
     if (direct_first_rms <= 0) direct_first_rms = d.rms_grey;
-    bool new_kf = !opt.keyframes || res->direct_points < 2 * dopt.min_points ||
-                  res->direct_points < opt.keyframe_min_fraction * direct.size() ||
+    bool new_kf = !opt.keyframes || directPointsRunOut(res->direct_points) ||
                   d.rms_grey > opt.direct_keyframe_rms_ratio * direct_first_rms;
     if (!new_kf) {
-      const SE3d T_next = T_K_V * last_step;
-      const int half = opt.window_size / 2;
-      const int margin = half + opt.search_radius_px + 2;
-      int stay = 0;
-      for (const KfWindow& w : kf.windows) {
-        const Eigen::Vector3d p_R0 = T_R0_B * (T_next.inverse() * w.p_K);
-        if (p_R0.z() <= 0) continue;
-        const double u = fx * p_R0.x() / p_R0.z() + cx, v = fy * p_R0.y() / p_R0.z() + cy;
-        if (u >= margin && v >= margin && u < width - margin && v < height - margin) ++stay;
-      }
+      std::vector<const Eigen::Vector3d*> p_K;
+      for (const KfWindow& w : kf.windows) p_K.push_back(&w.p_K);
+      const int stay = windowsStaying(T_K_V * last_step, p_K);
       new_kf = stay < opt.keyframe_min_fraction * static_cast<double>(kf.windows.size()) ||
                stay < opt.min_windows + 1;
     }
@@ -627,6 +645,7 @@ struct StereoDownOdometer::Impl {
     }
   }
 
+  /// Median vertical distance between the left camera and the keyframe's ground points (m).
   double heightFromKeyframe() const {
     std::vector<double> h;
     for (const auto& w : kf.windows) h.push_back(T_B_R0.translation().z() - w.p_K.z());
@@ -702,8 +721,7 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
   res.windows_total = static_cast<int>(kf.windows.size());
 
   // Fast path: with a prediction, the direct alignment from it alone.
-  if (predicted && is_stereo && opt.estimate_heading && opt.direct_refinement && opt.direct_fast_path &&
-      direct.size() > 0) {
+  if (predicted && directOn() && opt.direct_fast_path && direct.size() > 0) {
     const stereo_detail::DirectTrackResult d =
         direct.track(left, T_B_R0.inverse() * T_K_Vpred.inverse() * T_B_R0, dopt);
     if (d.ok) {
@@ -953,7 +971,7 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     }
   }
   if (ok) T_fit = fit(in);
-  if (ok && is_stereo && opt.estimate_heading && opt.direct_refinement && direct.size() > 0) {
+  if (ok && directOn() && direct.size() > 0) {
     const SE3d T_C_K0 = T_R0_B * T_fit.inverse() * T_B_R0;
     const stereo_detail::DirectTrackResult d = direct.track(left, T_C_K0, dopt);
     res.direct_points = d.points_in_view;
@@ -1011,11 +1029,7 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     if (!opt.estimate_heading) info(2, 2) += 1e-6;  // heading not measured
     Eigen::Matrix3d cov = info.inverse();
     if (!opt.estimate_heading) cov(2, 2) = 1e6;
-    // Into the previous vehicle frame (rotation of the keyframe-relative estimate).
-    const double th = SE2d::fromSE3(kf.T_W_K.inverse() * T_W_Vprev).theta();
-    Eigen::Matrix3d Rt = Eigen::Matrix3d::Identity();
-    Rt.topLeftCorner<2, 2>() = Eigen::Rotation2Dd(-th).toRotationMatrix();
-    res.step_covariance = Rt * cov * Rt.transpose();
+    res.step_covariance = intoPreviousFrame(cov, T_W_Vprev);
     res.quality = res.peak_height * res.windows_used / std::max(1, res.windows_total);
   } else {
     T_K_V = T_K_Vpred;  // carried forward by the prediction
@@ -1060,23 +1074,12 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
   // Keyframe decision.
   bool new_kf = !opt.keyframes || !ok;
   if (!new_kf) {
-    const SE3d T_next = T_K_V * last_step;
-    int stay = 0;
-    const int margin = half + opt.search_radius_px + 2;
-    for (int i : in) {
-      const Eigen::Vector3d p_R0 =
-          T_R0_B * (T_next.inverse() * pk[static_cast<std::size_t>(i)]);
-      if (p_R0.z() <= 0) continue;
-      const double u = fx * p_R0.x() / p_R0.z() + cx, v = fy * p_R0.y() / p_R0.z() + cy;
-      if (u >= margin && v >= margin && u < width - margin && v < height - margin) ++stay;
-    }
+    std::vector<const Eigen::Vector3d*> p_K;
+    for (int i : in) p_K.push_back(&pk[static_cast<std::size_t>(i)]);
+    const int stay = windowsStaying(T_K_V * last_step, p_K);
     new_kf = stay < opt.keyframe_min_fraction * static_cast<double>(kf.windows.size()) ||
-             stay < opt.min_windows + 1 || res.peak_height < opt.keyframe_min_peak;
-    // The direct refinement needs its points in view: a new keyframe before they run out
-    // (fewer than keyframe_min_fraction of the keyframe's, or twice the minimum, are left).
-    if (is_stereo && opt.direct_refinement && opt.estimate_heading && direct.size() > 0)
-      new_kf = new_kf || res.direct_points < 2 * dopt.min_points ||
-               res.direct_points < opt.keyframe_min_fraction * direct.size();
+             stay < opt.min_windows + 1 || res.peak_height < opt.keyframe_min_peak ||
+             directPointsRunOut(res.direct_points);
   }
   if (new_kf) {
     makeKeyframe(left, right, ok && 2 * res.windows_used >= res.windows_total);
@@ -1144,6 +1147,7 @@ StereoDownOdometer::StereoDownOdometer(const StereoRig& rig, const StereoDownOpt
   m.dopt.cell_px = m.opt.direct_cell_px;
   m.dopt.stereo_window = m.opt.direct_stereo_window;
   m.dopt.min_gradient = m.opt.direct_min_gradient;
+  m.dopt.highpass_sigma = m.opt.direct_highpass_sigma;
   m.dgeom = {m.fx, m.fy, m.cx, m.cy, m.cx1, m.baseline};
   m.reset();
 }

@@ -168,6 +168,10 @@ struct StereoDownOptions {
   int direct_stereo_window = 9;
   /// Sobel gradient a point needs (grey levels per px).
   double direct_min_gradient = 4.0;
+  /// The alignment works on the images minus their Gaussian blur of this sigma (px), which
+  /// removes slow brightness ramps (vignetting, shading) that a global gain cannot model;
+  /// 0 switches that off (e.g. for flat-field corrected images).
+  double direct_highpass_sigma = 6.0;
 
   // ---- rig ----
   /// The cameras' optical axes must point within this angle of straight down (deg).
