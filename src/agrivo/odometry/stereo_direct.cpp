@@ -156,26 +156,43 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   // 1-D Lucas-Kanade with gain and bias, symmetric: R(x_r + s / 2) = a L(x_l - s / 2) + b,
   // both rows interpolated at the same fractional phase at the solution, so that the
   // smoothing of linear interpolation is the same on both sides and biases no disparity.
+  // s is the same for every pixel of the window, so each row's interpolation has one phase on
+  // each side: the rows are interpolated once per iteration (with one column of margin for
+  // the central-difference gradient), and the normal equations accumulated as plain sums.
   double a = 1, b = 0;
   bool converged = false;
+  double rv[64], lv[64];  // stereo_window + 2 <= 33 (StereoDownOptions::Check)
   for (int it = 0; it < 8; ++it) {
-    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    const double xr_s = xr0 + 0.5 * s, xl_s = u - 0.5 * s;
+    const double fr = std::floor(xr_s), fl = std::floor(xl_s);
+    const double ar = xr_s - fr, al = xl_s - fl;
+    const int ir = static_cast<int>(fr) - h - 1, il = static_cast<int>(fl) - h - 1;
+    double s00 = 0, s01 = 0, s02 = 0, s11 = 0, s12 = 0, g0 = 0, g1 = 0, g2 = 0;
     for (int dy = -h; dy <= h; ++dy) {
-      const std::uint8_t* rr = R.row(v + dy);
-      const std::uint8_t* lr = L.row(v + dy);
-      for (int dx = -h; dx <= h; ++dx) {
-        const double xr = xr0 + 0.5 * s + dx, xl = u - 0.5 * s + dx;
-        const double rv = rowLinear(rr, xr), lv = rowLinear(lr, xl);
-        const double gr = 0.5 * (rowLinear(rr, xr + 1) - rowLinear(rr, xr - 1));
-        const double gl = 0.5 * (rowLinear(lr, xl + 1) - rowLinear(lr, xl - 1));
-        const double e = rv - a * lv - b;
-        const Eigen::Vector3d J(0.5 * (gr + a * gl), -lv, -1.0);
-        H += J * J.transpose();
-        g += J * e;
+      const std::uint8_t* rr = R.row(v + dy) + ir;
+      const std::uint8_t* lr = L.row(v + dy) + il;
+      for (int k = 0; k < n + 2; ++k) {
+        rv[k] = rr[k] + ar * (rr[k + 1] - rr[k]);
+        lv[k] = lr[k] + al * (lr[k + 1] - lr[k]);
+      }
+      for (int k = 1; k <= n; ++k) {
+        const double gr = 0.5 * (rv[k + 1] - rv[k - 1]);
+        const double gl = 0.5 * (lv[k + 1] - lv[k - 1]);
+        const double e = rv[k] - a * lv[k] - b;
+        const double j0 = 0.5 * (gr + a * gl), j1 = -lv[k];
+        s00 += j0 * j0;
+        s01 += j0 * j1;
+        s02 -= j0;
+        s11 += j1 * j1;
+        s12 -= j1;
+        g0 += j0 * e;
+        g1 += j1 * e;
+        g2 -= e;
       }
     }
-    const Eigen::Vector3d delta = H.ldlt().solve(-g);
+    Eigen::Matrix3d H;
+    H << s00, s01, s02, s01, s11, s12, s02, s12, static_cast<double>(np);
+    const Eigen::Vector3d delta = H.ldlt().solve(-Eigen::Vector3d(g0, g1, g2));
     if (!delta.allFinite()) return out;
     s += delta.x();
     a += delta.y();

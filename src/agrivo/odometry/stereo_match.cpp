@@ -64,26 +64,49 @@ bool nccSurface(const Template& tpl, const ImageViewU8& img, int x0, int y0, int
     const std::size_t W = static_cast<std::size_t>(rw + 1);
     return S[(y + n) * W + (x + n)] - S[y * W + (x + n)] - S[(y + n) * W + x] + S[y * W + x];
   };
-  thread_local std::vector<std::int16_t> t16;
-  t16.resize(tpl.t.size());
-  for (std::size_t k = 0; k < tpl.t.size(); ++k) t16[k] = static_cast<std::int16_t>(tpl.t[k]);
-  const std::int16_t* t = t16.data();
+  // The correlation sums T . I of one output row, for all its positions at once: for each
+  // template pixel, its value times a contiguous run of the image row, added to one
+  // accumulator per position (a loop over positions, which the compiler vectorises; the
+  // integer sums are exact, so the surface is the same as position by position).
+  const bool narrow = count * 255.0 * 255.0 < 2147483647.0;  // int32 cannot overflow
+  thread_local std::vector<std::int32_t> acc32;
+  thread_local std::vector<std::int64_t> acc64;
+  const std::size_t nw = static_cast<std::size_t>(out->w);
   for (int py = ya; py < yb; ++py) {
-    for (int px = xa; px < xb; ++px) {
-      std::int32_t sti = 0;
+    if (narrow) {
+      acc32.assign(nw, 0);
+      std::int32_t* a = acc32.data();
       for (int r = 0; r < n; ++r) {
-        const std::uint8_t* ip = img.row(py + r) + px;
-        const std::int16_t* tp = t + static_cast<std::size_t>(r) * n;
-        std::int32_t acc = 0;
-        for (int k = 0; k < n; ++k) acc += static_cast<std::int32_t>(tp[k]) * static_cast<std::int16_t>(ip[k]);
-        sti += acc;
+        const std::uint8_t* ip = img.row(py + r) + xa;
+        const std::uint8_t* tp = tpl.t.data() + static_cast<std::size_t>(r) * n;
+        for (int k = 0; k < n; ++k) {
+          const std::int32_t tk = tp[k];
+          const std::uint8_t* src = ip + k;
+          for (std::size_t i = 0; i < nw; ++i) a[i] += tk * static_cast<std::int32_t>(src[i]);
+        }
       }
+    } else {
+      acc64.assign(nw, 0);
+      std::int64_t* a = acc64.data();
+      for (int r = 0; r < n; ++r) {
+        const std::uint8_t* ip = img.row(py + r) + xa;
+        const std::uint8_t* tp = tpl.t.data() + static_cast<std::size_t>(r) * n;
+        for (int k = 0; k < n; ++k) {
+          const std::int64_t tk = tp[k];
+          const std::uint8_t* src = ip + k;
+          for (std::size_t i = 0; i < nw; ++i) a[i] += tk * static_cast<std::int64_t>(src[i]);
+        }
+      }
+    }
+    for (int px = xa; px < xb; ++px) {
+      const std::size_t i = static_cast<std::size_t>(px - xa);
+      const double sti = narrow ? static_cast<double>(acc32[i]) : static_cast<double>(acc64[i]);
       const double si = static_cast<double>(box(s1, px - xa, py - ya));
       const double sii = static_cast<double>(box(s2, px - xa, py - ya));
       const double mi = si / count;
       const double var_i = sii / count - mi * mi;
       if (var_i <= 1e-9) continue;
-      const double num = static_cast<double>(sti) - count * tpl.mean * mi;
+      const double num = sti - count * tpl.mean * mi;
       out->v[static_cast<std::size_t>(py - ya) * out->w + (px - xa)] = num / (t_norm * std::sqrt(var_i));
     }
   }
