@@ -18,28 +18,79 @@ double median(std::vector<double> v) {
 
 namespace {
 
-// The image as float into f, blurred by a Gaussian of sigma px (none for sigma <= 0), minus
-// its blur by highpass px (none for highpass <= 0). The wide blur is taken on the image
-// reduced 4x (area average, then a Gaussian of highpass / 4) and enlarged back bilinearly:
-// the same low-pass to within a fraction of a grey level at a tenth of the cost. small and
-// low are work buffers (kept by the caller, so that no frame allocates them again).
-void smoothed(const ImageViewU8& img, double sigma, double highpass, cv::Mat* f, cv::Mat* small, cv::Mat* low) {
+constexpr int kReduce = 4;  // the low-pass is taken on the image reduced this many times
+
+// The two stages of the band-pass (DirectOptions::smooth_sigma, highpass_sigma):
+// - blurred: the image as float, blurred by a Gaussian of sigma px (none for sigma <= 0);
+// - small (when highpass > 0): its low-pass of highpass px, taken on the image reduced 4x
+//   (area average, then a Gaussian of highpass / 4): the same low-pass to within a fraction
+//   of a grey level at a tenth of the cost. The band-passed image is blurred minus small
+//   enlarged bilinearly (lowAt, or bandPassed for the whole image).
+// The buffers are kept by the caller, so that no frame allocates them again.
+void bandStages(const ImageViewU8& img, double sigma, double highpass, cv::Mat* blurred, cv::Mat* small) {
   const cv::Mat in(img.height, img.width, CV_8UC1, const_cast<std::uint8_t*>(img.data),
                    static_cast<std::size_t>(img.stride_bytes));
-  in.convertTo(*f, CV_32F);
+  if (sigma > 0) {
+    // Straight from 8 bits to float (one pass fewer than converting, then blurring).
+    const int k = 2 * static_cast<int>(std::ceil(2.5 * sigma)) + 1;
+    const cv::Mat g = cv::getGaussianKernel(k, sigma, CV_32F);
+    cv::sepFilter2D(in, *blurred, CV_32F, g, g, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+  } else {
+    in.convertTo(*blurred, CV_32F);
+  }
   if (highpass > 0) {
-    constexpr int kReduce = 4;
-    cv::resize(*f, *small, cv::Size((img.width + kReduce - 1) / kReduce, (img.height + kReduce - 1) / kReduce),
-               0, 0, cv::INTER_AREA);
+    const int sw = (img.width + kReduce - 1) / kReduce, sh = (img.height + kReduce - 1) / kReduce;
+    if (img.width % kReduce == 0 && img.height % kReduce == 0) {
+      // Area average of 4x4 blocks of the 8-bit image (exact sums).
+      small->create(sh, sw, CV_32F);
+      thread_local std::vector<std::uint16_t> col;
+      col.resize(static_cast<std::size_t>(img.width));
+      for (int y = 0; y < sh; ++y) {
+        std::fill(col.begin(), col.end(), std::uint16_t{0});
+        for (int r = 0; r < kReduce; ++r) {
+          const std::uint8_t* row = img.row(kReduce * y + r);
+          for (int x = 0; x < img.width; ++x) col[static_cast<std::size_t>(x)] += row[x];
+        }
+        float* o = small->ptr<float>(y);
+        for (int x = 0; x < sw; ++x) {
+          const std::uint16_t* c = col.data() + kReduce * x;
+          o[x] = static_cast<float>(c[0] + c[1] + c[2] + c[3]) * (1.0f / (kReduce * kReduce));
+        }
+      }
+    } else {
+      cv::Mat f;
+      in.convertTo(f, CV_32F);
+      cv::resize(f, *small, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
+    }
     const double s = std::sqrt(std::max(highpass * highpass / (kReduce * kReduce) - 0.25, 0.25));
     cv::GaussianBlur(*small, *small, cv::Size(0, 0), s, s, cv::BORDER_REPLICATE);
-    cv::resize(*small, *low, f->size(), 0, 0, cv::INTER_LINEAR);
   }
-  if (sigma > 0) {
-    const int k = 2 * static_cast<int>(std::ceil(2.5 * sigma)) + 1;
-    cv::GaussianBlur(*f, *f, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE);
+}
+
+// The low-pass at full-resolution pixel (x, y): small enlarged bilinearly (pixel centres
+// aligned, the border replicated), as cv::resize with INTER_LINEAR maps it.
+inline double lowAt(const cv::Mat& small, double x, double y) {
+  const double sx = std::clamp((x + 0.5) * (1.0 / kReduce) - 0.5, 0.0, small.cols - 1.0);
+  const double sy = std::clamp((y + 0.5) * (1.0 / kReduce) - 0.5, 0.0, small.rows - 1.0);
+  const int x0 = std::min(static_cast<int>(sx), small.cols - 2), y0 = std::min(static_cast<int>(sy), small.rows - 2);
+  const double ax = sx - x0, ay = sy - y0;
+  const float* r0 = small.ptr<float>(y0) + x0;
+  const float* r1 = small.ptr<float>(y0 + 1) + x0;
+  const double a00 = r0[0], a10 = r0[1], a01 = r1[0], a11 = r1[1];
+  const double top = a00 + ax * (a10 - a00);
+  const double bot = a01 + ax * (a11 - a01);
+  return top + ay * (bot - top);
+}
+
+// The whole band-passed image: blurred minus small enlarged (or blurred alone when small is
+// empty: no high-pass).
+void bandPassed(const cv::Mat& blurred, const cv::Mat& small, cv::Mat* low, cv::Mat* band) {
+  if (small.empty()) {
+    blurred.copyTo(*band);
+    return;
   }
-  if (highpass > 0) *f -= *low;
+  cv::resize(small, *low, blurred.size(), 0, 0, cv::INTER_LINEAR);
+  cv::subtract(blurred, *low, *band);
 }
 
 // Bilinear grey value at (x, y); the caller keeps (x, y) inside [0, w-1) x [0, h-1).
@@ -212,7 +263,7 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
 }  // namespace
 
 int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, const DirectGeometry& g,
-                          double d_lo, double d_hi, const DirectOptions& o) {
+                          double d_lo, double d_hi, const DirectOptions& o, bool left_is_last_tracked) {
   pts_.clear();
   g_ = g;
   const int W = left.width, H = left.height;
@@ -220,8 +271,10 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   const int margin = h + 4;  // the refinement's reads around the left window too
   const double off = g.cx - g.cx1;
   const double min_g2 = o.min_gradient * o.min_gradient;
-  smoothed(left, o.smooth_sigma, o.highpass_sigma, &work_.image, &work_.small, &work_.low);
-  const cv::Mat& ls = work_.image;
+  if (!left_is_last_tracked || work_.image.size() != cv::Size(W, H))
+    bandStages(left, o.smooth_sigma, o.highpass_sigma, &work_.image, &work_.small);
+  bandPassed(work_.image, o.highpass_sigma > 0 ? work_.small : cv::Mat(), &work_.low, &work_.band);
+  const cv::Mat& ls = work_.band;
   cv::Sobel(ls, work_.gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
   cv::Sobel(ls, work_.gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
   const int cell = o.cell_px;
@@ -277,8 +330,9 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
   using Vec8 = Eigen::Matrix<double, 8, 1>;
   using Mat8 = Eigen::Matrix<double, 8, 8>;
   DirectTrackResult res;
-  smoothed(current, o.smooth_sigma, o.highpass_sigma, &work_.image, &work_.small, &work_.low);
+  bandStages(current, o.smooth_sigma, o.highpass_sigma, &work_.image, &work_.small);
   const cv::Mat& cur = work_.image;
+  const bool high = o.highpass_sigma > 0;
   SE3d T = T_C_K_init;
   double a = 1.0, b = 0.0;
   const int W = cur.cols, H = cur.rows;
@@ -300,7 +354,7 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
       if (!(Pc.z() > 1e-6)) continue;
       const double u = g_.fx * Pc.x() / Pc.z() + g_.cx, v = g_.fy * Pc.y() / Pc.z() + g_.cy;
       if (!(u >= 0.0 && v >= 0.0 && u < W - 1.0 && v < H - 1.0)) continue;
-      r[i] = bilinear(cur, u, v) - a * pts_[i].intensity - b;
+      r[i] = bilinear(cur, u, v) - (high ? lowAt(work_.small, u, v) : 0.0) - a * pts_[i].intensity - b;
       in[i] = 1;
       absr.push_back(std::abs(r[i]));
     }

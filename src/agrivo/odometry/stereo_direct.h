@@ -73,8 +73,10 @@ class DirectKeyframe {
  public:
   /// Selects and triangulates the points of a rectified pair; disparities searched in
   /// [d_lo, d_hi] (px, without the principal-point offset). Returns the number of points.
+  /// left_is_last_tracked: left is the image the last track() call aligned (with the same
+  /// options), whose filtered stages are reused instead of computed again.
   int build(const ImageViewU8& left, const ImageViewU8& right, const DirectGeometry& g, double d_lo,
-            double d_hi, const DirectOptions& o);
+            double d_hi, const DirectOptions& o, bool left_is_last_tracked = false);
   int size() const { return static_cast<int>(pts_.size()); }
   void clear() { pts_.clear(); }
   /// Aligns the current left image, starting from T_C_K_init. (Not const: it reuses the
@@ -93,7 +95,8 @@ class DirectKeyframe {
   DirectGeometry g_;
   // Work buffers of build() and track(), kept between frames so that none allocates them.
   struct Work {
-    cv::Mat image, small, low;  ///< the band-passed image and its low-pass stages
+    cv::Mat image, small;  ///< the band-pass's stages: the blurred image and the reduced low-pass
+    cv::Mat low, band;     ///< the low-pass enlarged, and the band-passed keyframe image
     cv::Mat gx, gy;             ///< the keyframe's Sobel gradients (grey / px)
     std::vector<double> residual, abs_residual;
     std::vector<char> in_view;

@@ -243,6 +243,9 @@ struct StereoDownOdometer::Impl {
   stereo_detail::DirectGeometry dgeom;
   double direct_ground_z = 0.0;  ///< median body z of the direct points in the keyframe (m)
   double direct_first_rms = 0.0;  ///< residual rms of the first frame aligned to the keyframe
+  /// Whether direct.track() aligned this frame's left image (whose filtered stages the next
+  /// keyframe built from it then reuses).
+  bool direct_tracked_left = false;
 
   /// Whether the direct refinement runs (stereo, heading estimated, option on).
   bool directOn() const { return is_stereo && opt.estimate_heading && opt.direct_refinement; }
@@ -485,7 +488,7 @@ struct StereoDownOdometer::Impl {
         lo = std::max(d_min, 0.75 * wlo);
         hi = std::min(d_max, 1.3 * whi);
       }
-      if (hi > lo && direct.build(left, right, dgeom, lo, hi, dopt) > 0) {
+      if (hi > lo && direct.build(left, right, dgeom, lo, hi, dopt, direct_tracked_left) > 0) {
         std::vector<double> z;
         for (const Eigen::Vector3d& P : direct.points()) z.push_back((T_B_R0 * P).z());
         direct_ground_z = median(z);
@@ -668,6 +671,7 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
 
   StereoDownResult res;
   res.frame_index = frame_index++;
+  direct_tracked_left = false;
   res.t_ns = t_ns;
   const int n = opt.window_size, half = n / 2;
 
@@ -724,6 +728,7 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
   if (predicted && directOn() && opt.direct_fast_path && direct.size() > 0) {
     const stereo_detail::DirectTrackResult d =
         direct.track(left, T_B_R0.inverse() * T_K_Vpred.inverse() * T_B_R0, dopt);
+    direct_tracked_left = true;
     if (d.ok) {
       directStep(d, dt, left, right, &res);
       return finish(res);
@@ -974,6 +979,7 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
   if (ok && directOn() && direct.size() > 0) {
     const SE3d T_C_K0 = T_R0_B * T_fit.inverse() * T_B_R0;
     const stereo_detail::DirectTrackResult d = direct.track(left, T_C_K0, dopt);
+    direct_tracked_left = true;
     res.direct_points = d.points_in_view;
     res.direct_inliers = d.inliers;
     if (d.ok) {
