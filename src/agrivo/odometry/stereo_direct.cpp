@@ -363,8 +363,8 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
     const double sigma = std::max(0.5, 1.4826 * median(absr));
     const bool tukey = it >= 3;
     const double c = tukey ? o.tukey_sigma * sigma : 1.345 * sigma;
-    Mat8 Hs = Mat8::Zero();
-    Vec8 gs = Vec8::Zero();
+    // Normal equations, the lower triangle as plain sums (unrolled by the compiler).
+    double Hl[8][8] = {}, gl[8] = {};
     double wsum = 0, wr2 = 0;
     int inliers = 0;
     for (std::size_t i = 0; i < pts_.size(); ++i) {
@@ -379,19 +379,26 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
         w = ae <= c ? 1.0 : c / ae;
       }
       ++inliers;
-      Vec8 J;
-      J.head<6>() = a * pts_[i].J;
-      J(6) = pts_[i].intensity;
-      J(7) = 1.0;
-      Hs.selfadjointView<Eigen::Lower>().rankUpdate(J, w);
-      gs += (w * e) * J;
+      const Eigen::Matrix<double, 6, 1>& Jp = pts_[i].J;
+      const double J[8] = {a * Jp(0), a * Jp(1), a * Jp(2), a * Jp(3), a * Jp(4), a * Jp(5), pts_[i].intensity, 1.0};
+      for (int k = 0; k < 8; ++k) {
+        const double wj = w * J[k];
+        gl[k] += wj * e;
+        for (int l = 0; l <= k; ++l) Hl[k][l] += wj * J[l];
+      }
       wsum += w;
       wr2 += w * e * e;
+    }
+    Mat8 Hs;
+    Vec8 gs;
+    for (int k = 0; k < 8; ++k) {
+      gs(k) = gl[k];
+      for (int l = 0; l <= k; ++l) Hs(k, l) = Hs(l, k) = Hl[k][l];
     }
     res.inliers = inliers;
     res.rms_grey = wsum > 0 ? std::sqrt(wr2 / wsum) : 0.0;
     if (inliers < o.min_points) return res;
-    H_last = Hs.selfadjointView<Eigen::Lower>();
+    H_last = Hs;
     const Vec8 delta = H_last.ldlt().solve(gs);
     if (!delta.allFinite()) return res;
     const Eigen::Matrix<double, 6, 1> xi = delta.head<6>();
