@@ -145,7 +145,7 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   // the cross sums R . T accumulated for all candidates at once (contiguous, vectorised).
   thread_local std::vector<double> ncc;
   thread_local std::vector<std::int32_t> acc, col1, col2;
-  ncc.assign(static_cast<std::size_t>(nc), -2.0);
+  ncc.resize(static_cast<std::size_t>(nc));
   acc.assign(static_cast<std::size_t>(nc), 0);
   const int span = nc + n - 1;
   col1.assign(static_cast<std::size_t>(span), 0);
@@ -170,21 +170,23 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   }
   const double var_t = static_cast<double>(np * Stt - St * St);
   if (!(var_t > 0.5)) return out;
-  std::int64_t S = 0, SS = 0;
-  for (int x = 0; x < n; ++x) {
-    S += col1[static_cast<std::size_t>(x)];
-    SS += col2[static_cast<std::size_t>(x)];
+  // Window sums of R and R^2 from prefix sums of the column sums, then every candidate's
+  // ZNCC in one loop without dependencies between candidates (vectorised).
+  thread_local std::vector<std::int64_t> p1, p2;
+  p1.resize(static_cast<std::size_t>(span) + 1);
+  p2.resize(static_cast<std::size_t>(span) + 1);
+  p1[0] = p2[0] = 0;
+  for (int x = 0; x < span; ++x) {
+    p1[static_cast<std::size_t>(x) + 1] = p1[static_cast<std::size_t>(x)] + col1[static_cast<std::size_t>(x)];
+    p2[static_cast<std::size_t>(x) + 1] = p2[static_cast<std::size_t>(x)] + col2[static_cast<std::size_t>(x)];
   }
   for (int c = 0; c < nc; ++c) {
-    if (c > 0) {
-      S += col1[static_cast<std::size_t>(c + n - 1)] - col1[static_cast<std::size_t>(c - 1)];
-      SS += col2[static_cast<std::size_t>(c + n - 1)] - col2[static_cast<std::size_t>(c - 1)];
-    }
+    const std::size_t k = static_cast<std::size_t>(c);
+    const std::int64_t S = p1[k + static_cast<std::size_t>(n)] - p1[k];
+    const std::int64_t SS = p2[k + static_cast<std::size_t>(n)] - p2[k];
     const double var_r = static_cast<double>(np * SS - S * S);
-    if (var_r > 0.5)
-      ncc[static_cast<std::size_t>(c)] =
-          static_cast<double>(np * static_cast<std::int64_t>(acc[static_cast<std::size_t>(c)]) - S * St) /
-          std::sqrt(var_r * var_t);
+    const double num = static_cast<double>(np * static_cast<std::int64_t>(acc[k]) - S * St);
+    ncc[k] = var_r > 0.5 ? num / std::sqrt(var_r * var_t) : -2.0;
   }
   int best = 0;
   for (int c = 1; c < nc; ++c)
@@ -281,23 +283,22 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   for (int y0 = margin; y0 + cell <= H - margin; y0 += cell) {
     for (int x0 = margin; x0 + cell <= W - margin; x0 += cell) {
       int bu = -1, bv = -1;
-      double best = min_g2, bgx = 0, bgy = 0;
+      float best = static_cast<float>(min_g2);
       for (int v = y0; v < y0 + cell; ++v) {
         const float* gxr = work_.gx.ptr<float>(v);
         const float* gyr = work_.gy.ptr<float>(v);
         for (int u = x0; u < x0 + cell; ++u) {
-          const double gx = static_cast<double>(gxr[u]), gy = static_cast<double>(gyr[u]);
-          const double m2 = gx * gx + gy * gy;
+          const float m2 = gxr[u] * gxr[u] + gyr[u] * gyr[u];
           if (m2 > best) {
             best = m2;
             bu = u;
             bv = v;
-            bgx = gx;
-            bgy = gy;
           }
         }
       }
       if (bu < 0) continue;
+      const double bgx = static_cast<double>(work_.gx.at<float>(bv, bu));
+      const double bgy = static_cast<double>(work_.gy.at<float>(bv, bu));
       const StereoPoint sp = matchPoint(left, right, bu, bv, off, d_lo, d_hi, o);
       if (!sp.ok) continue;
       const double Z = g.fx * g.baseline / sp.d;
