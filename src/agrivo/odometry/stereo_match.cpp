@@ -64,16 +64,39 @@ bool nccSurface(const Template& tpl, const ImageViewU8& img, int x0, int y0, int
     const std::size_t W = static_cast<std::size_t>(rw + 1);
     return S[(y + n) * W + (x + n)] - S[y * W + (x + n)] - S[(y + n) * W + x] + S[y * W + x];
   };
-  // The correlation sums T . I of one output row, for all its positions at once: for each
-  // template pixel, its value times a contiguous run of the image row, added to one
-  // accumulator per position (a loop over positions, which the compiler vectorises; the
-  // integer sums are exact, so the surface is the same as position by position).
+  // The correlation sums T . I of one output row, exact in integers, by one of two loop
+  // orders (whichever the compiler vectorises better for the shape; measured on x86-64 SSE2):
+  // - by position: a dot product per template row (int16 lanes, multiply-add pairs), best
+  //   when a template row is a multiple of 16 pixels or nearly, or when there are few
+  //   positions (the seed's 51 px windows, the left-right check's 7 positions);
+  // - by template pixel: its value times a contiguous run of the image row, added to one
+  //   accumulator per position, best for short or odd template rows over many positions
+  //   (31 px windows over a disparity range: 2.2x; 15 px coarse windows: 5.6x).
   const bool narrow = count * 255.0 * 255.0 < 2147483647.0;  // int32 cannot overflow
+  const bool by_position = !narrow || out->w < 16 || (n >= 32 && n % 16 <= 4);
   thread_local std::vector<std::int32_t> acc32;
   thread_local std::vector<std::int64_t> acc64;
+  thread_local std::vector<std::int16_t> t16;
   const std::size_t nw = static_cast<std::size_t>(out->w);
+  if (by_position) {
+    t16.resize(tpl.t.size());
+    for (std::size_t k = 0; k < tpl.t.size(); ++k) t16[k] = static_cast<std::int16_t>(tpl.t[k]);
+  }
   for (int py = ya; py < yb; ++py) {
-    if (narrow) {
+    if (by_position) {
+      acc64.assign(nw, 0);
+      for (int px = xa; px < xb; ++px) {
+        std::int64_t sti = 0;
+        for (int r = 0; r < n; ++r) {
+          const std::uint8_t* ip = img.row(py + r) + px;
+          const std::int16_t* tp = t16.data() + static_cast<std::size_t>(r) * n;
+          std::int32_t acc = 0;  // one row: at most 201 * 255 * 255
+          for (int k = 0; k < n; ++k) acc += static_cast<std::int32_t>(tp[k]) * static_cast<std::int16_t>(ip[k]);
+          sti += acc;
+        }
+        acc64[static_cast<std::size_t>(px - xa)] = sti;
+      }
+    } else {
       acc32.assign(nw, 0);
       std::int32_t* a = acc32.data();
       for (int r = 0; r < n; ++r) {
@@ -85,22 +108,10 @@ bool nccSurface(const Template& tpl, const ImageViewU8& img, int x0, int y0, int
           for (std::size_t i = 0; i < nw; ++i) a[i] += tk * static_cast<std::int32_t>(src[i]);
         }
       }
-    } else {
-      acc64.assign(nw, 0);
-      std::int64_t* a = acc64.data();
-      for (int r = 0; r < n; ++r) {
-        const std::uint8_t* ip = img.row(py + r) + xa;
-        const std::uint8_t* tp = tpl.t.data() + static_cast<std::size_t>(r) * n;
-        for (int k = 0; k < n; ++k) {
-          const std::int64_t tk = tp[k];
-          const std::uint8_t* src = ip + k;
-          for (std::size_t i = 0; i < nw; ++i) a[i] += tk * static_cast<std::int64_t>(src[i]);
-        }
-      }
     }
     for (int px = xa; px < xb; ++px) {
       const std::size_t i = static_cast<std::size_t>(px - xa);
-      const double sti = narrow ? static_cast<double>(acc32[i]) : static_cast<double>(acc64[i]);
+      const double sti = by_position ? static_cast<double>(acc64[i]) : static_cast<double>(acc32[i]);
       const double si = static_cast<double>(box(s1, px - xa, py - ya));
       const double sii = static_cast<double>(box(s2, px - xa, py - ya));
       const double mi = si / count;
