@@ -218,6 +218,11 @@ struct StereoDownOdometer::Impl {
     std::vector<KfWindow> windows;
     double ext_heading = 0.0;
     cv::Mat coarse;  ///< the working left image downsampled (coarse_search_scale > 1)
+    /// Windows not matched yet (a keyframe of the fast path, which does not use them): the
+    /// working pair kept, so that they can be matched when the fallback needs them.
+    bool windows_pending = false;
+    bool pending_depth_trusted = false;
+    cv::Mat left, right;
   };
 
   // State.
@@ -246,6 +251,10 @@ struct StereoDownOdometer::Impl {
   /// Whether direct.track() aligned this frame's left image (whose filtered stages the next
   /// keyframe built from it then reuses).
   bool direct_tracked_left = false;
+  /// Disparity range and mean of the last keyframe windows matched (px; 0 = none), and the
+  /// median disparity of the last keyframe's points.
+  double window_range_lo = 0.0, window_range_hi = 0.0, window_mean_disparity = 0.0;
+  double direct_median_disparity = 0.0;
 
   /// Whether the direct refinement runs (stereo, heading estimated, option on).
   bool directOn() const { return is_stereo && opt.estimate_heading && opt.direct_refinement; }
@@ -315,6 +324,8 @@ struct StereoDownOdometer::Impl {
     last_shift.setZero();
     last_disparity = 0.0;
     last_depth = 0.0;
+    window_range_lo = window_range_hi = window_mean_disparity = 0.0;
+    direct_median_disparity = 0.0;
     since_mark.mark(SE2d());
   }
 
@@ -410,14 +421,55 @@ struct StereoDownOdometer::Impl {
     return m;
   }
 
-  /// Makes the current frame the keyframe: windows over the grid, each with its height.
-  /// depth_trusted: the last depth (from a well tracked frame) may narrow the disparity search.
-  void makeKeyframe(const ImageViewU8& left, const ImageViewU8& right, bool depth_trusted) {
+  /// Makes the current frame the keyframe: windows over the grid, each with its height, and
+  /// the direct refinement's points. depth_trusted: the last depth (from a well tracked frame)
+  /// may narrow the disparity search. lazy_windows (fast path): the windows are matched only
+  /// when the fallback needs them (ensureWindows), the points' disparity range then taken from
+  /// the last windows matched; not when that range is stale (the last keyframe's points lie
+  /// more than 5 % from it in median disparity) or the points cannot be built without them.
+  void makeKeyframe(const ImageViewU8& left, const ImageViewU8& right, bool depth_trusted,
+                    bool lazy_windows = false) {
     kf.windows.clear();
+    kf.windows_pending = false;
+    kf.left.release();
+    kf.right.release();
     kf.coarse = downsample(left);
     kf.T_W_K = T_W_V;
     kf.ext_heading = ext_heading;
     T_K_V = SE3d();
+    const bool lazy = lazy_windows && directOn() && window_range_hi > 0 &&
+                      std::abs(direct_median_disparity - window_mean_disparity) <= 0.05 * window_mean_disparity;
+    if (lazy) {
+      kf.windows_pending = true;
+      kf.pending_depth_trusted = depth_trusted;
+      viewMat(left).copyTo(kf.left);
+      viewMat(right).copyTo(kf.right);
+    } else {
+      matchWindows(left, right, depth_trusted);
+    }
+    buildDirect(left, right);
+    if (lazy && direct.size() == 0) ensureWindows();
+  }
+
+  static cv::Mat viewMat(const ImageViewU8& v) {
+    return cv::Mat(v.height, v.width, CV_8UC1, const_cast<std::uint8_t*>(v.data), static_cast<std::size_t>(v.stride_bytes));
+  }
+  static ImageViewU8 matView(const cv::Mat& m) {
+    return ImageViewU8(m.ptr<std::uint8_t>(0), m.cols, m.rows, static_cast<std::ptrdiff_t>(m.step[0]));
+  }
+
+  /// Matches the windows of a keyframe whose windows are pending.
+  void ensureWindows() {
+    if (!kf.windows_pending) return;
+    kf.windows_pending = false;
+    matchWindows(matView(kf.left), matView(kf.right), kf.pending_depth_trusted);
+    kf.left.release();
+    kf.right.release();
+  }
+
+  /// The keyframe's windows (kf.windows) from its pair.
+  void matchWindows(const ImageViewU8& left, const ImageViewU8& right, bool depth_trusted) {
+    kf.windows.clear();
     const int n = opt.window_size, half = n / 2;
     std::vector<double> depths;
     // Columns whose window is also seen by the right camera: u - d >= half (with 15 % margin
@@ -472,27 +524,43 @@ struct StereoDownOdometer::Impl {
       for (const auto& w : kf.windows) s += w.disparity;
       last_disparity = s / static_cast<double>(kf.windows.size());
     }
+    // The windows' disparity range: the points' search range of this keyframe and of the
+    // lazy ones after it.
+    if (is_stereo && !kf.windows.empty()) {
+      double wlo = 1e300, whi = 0;
+      for (const auto& w : kf.windows) {
+        wlo = std::min(wlo, w.disparity);
+        whi = std::max(whi, w.disparity);
+      }
+      window_range_lo = wlo;
+      window_range_hi = whi;
+      window_mean_disparity = last_disparity;
+    } else {
+      window_range_lo = window_range_hi = 0.0;
+    }
+  }
+
+  /// The direct refinement's points of the keyframe (none when the refinement is off).
+  void buildDirect(const ImageViewU8& left, const ImageViewU8& right) {
     direct.clear();
     direct_first_rms = 0.0;
-    if (directOn()) {
-      // Points' disparities searched from 0.75 x the windows' smallest to 1.3 x their largest
-      // (plants above, holes below the windows' centres), within the height range.
-      const double d_min = fx * baseline / opt.max_height_m, d_max = fx * baseline / opt.min_height_m;
-      double lo = d_min, hi = d_max;
-      if (!kf.windows.empty()) {
-        double wlo = 1e300, whi = 0;
-        for (const auto& w : kf.windows) {
-          wlo = std::min(wlo, w.disparity);
-          whi = std::max(whi, w.disparity);
-        }
-        lo = std::max(d_min, 0.75 * wlo);
-        hi = std::min(d_max, 1.3 * whi);
+    if (!directOn()) return;
+    // Points' disparities searched from 0.75 x the windows' smallest to 1.3 x their largest
+    // (plants above, holes below the windows' centres), within the height range.
+    const double d_min = fx * baseline / opt.max_height_m, d_max = fx * baseline / opt.min_height_m;
+    double lo = d_min, hi = d_max;
+    if (window_range_hi > 0) {
+      lo = std::max(d_min, 0.75 * window_range_lo);
+      hi = std::min(d_max, 1.3 * window_range_hi);
+    }
+    if (hi > lo && direct.build(left, right, dgeom, lo, hi, dopt, direct_tracked_left) > 0) {
+      std::vector<double> z, d;
+      for (const Eigen::Vector3d& P : direct.points()) {
+        z.push_back((T_B_R0 * P).z());
+        d.push_back(fx * baseline / P.z());
       }
-      if (hi > lo && direct.build(left, right, dgeom, lo, hi, dopt, direct_tracked_left) > 0) {
-        std::vector<double> z;
-        for (const Eigen::Vector3d& P : direct.points()) z.push_back((T_B_R0 * P).z());
-        direct_ground_z = median(z);
-      }
+      direct_ground_z = median(z);
+      direct_median_disparity = median(d);
     }
   }
 
@@ -630,12 +698,12 @@ struct StereoDownOdometer::Impl {
     last_dt = dt;
     have_velocity = true;
 
-    // Keyframe: the windows' rule (for the fallback) on all of the keyframe's windows, and the
-    // points' rule.
+    // Keyframe: the points' rule, and the windows' rule (for the fallback) on all of the
+    // keyframe's windows when they are matched.
     if (direct_first_rms <= 0) direct_first_rms = d.rms_grey;
     bool new_kf = !opt.keyframes || directPointsRunOut(res->direct_points) ||
                   d.rms_grey > opt.direct_keyframe_rms_ratio * direct_first_rms;
-    if (!new_kf) {
+    if (!new_kf && !kf.windows_pending) {
       std::vector<const Eigen::Vector3d*> p_K;
       for (const KfWindow& w : kf.windows) p_K.push_back(&w.p_K);
       const int stay = windowsStaying(T_K_V * last_step, p_K);
@@ -643,7 +711,7 @@ struct StereoDownOdometer::Impl {
                stay < opt.min_windows + 1;
     }
     if (new_kf) {
-      makeKeyframe(left, right, true);
+      makeKeyframe(left, right, true, /*lazy_windows=*/true);
       res->keyframe = true;
     }
   }
@@ -722,7 +790,7 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
       (predicted ? opt.search_radius_px : opt.initial_search_radius_px) * growth));
   radius = std::min(radius, 256);
   res.search_radius_px = radius;
-  res.windows_total = static_cast<int>(kf.windows.size());
+  res.windows_total = static_cast<int>(kf.windows.size());  // 0 while they are pending
 
   // Fast path: with a prediction, the direct alignment from it alone.
   if (predicted && directOn() && opt.direct_fast_path && direct.size() > 0) {
@@ -735,6 +803,9 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     }
   }
 
+  // The windows: matched now if the keyframe was taken on the fast path.
+  ensureWindows();
+  res.windows_total = static_cast<int>(kf.windows.size());
   const GateOptions gate{opt.gate_range, opt.gate_distance_weight};
   const SE3d T_R0_B = T_B_R0.inverse();
   std::vector<Eigen::Vector3d> pk, pv;
