@@ -155,8 +155,9 @@ struct StereoDownOptions {
   bool direct_refinement = true;
   /// With a motion prediction, align directly from it and match the windows only when that
   /// fails (no prediction, too few points, no convergence): the windows' NCC searches are
-  /// most of the time otherwise. False: every frame matches the windows, and the direct
-  /// alignment starts from their fit.
+  /// most of the time otherwise (a keyframe taken on the fast path matches its own windows
+  /// only when the fallback needs them). False: every frame matches the windows, and the
+  /// direct alignment starts from their fit.
   bool direct_fast_path = true;
   /// Fast path: a new keyframe when a frame's residual rms exceeds this multiple of the
   /// first frame's against the same keyframe (the view has changed: parallax of plants,
