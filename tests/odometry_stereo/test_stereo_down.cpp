@@ -181,6 +181,33 @@ TEST(StereoDown, LossIsReportedAndRecoveredWithoutLosingThePose) {
   EXPECT_LT(std::abs(r.distanceError()), 0.01) << r.distanceError();
 }
 
+TEST(StereoDown, FallbackAfterAFastPathKeyframeMatchesItsWindows) {
+  const sim::Scenario sc = flatScenario(sim::straightDrive(0.5, 0.1));
+  const sim::SequenceSimulator simulator(sc);
+  StereoDownOdometer first(test::rigOf(simulator));
+  const auto clean = run(sc, {&first});
+  // A keyframe taken on the fast path leaves its windows unmatched (0 on the frames after).
+  const auto& c = clean[0].results;
+  std::size_t k0 = 0;
+  for (std::size_t k = 1; k + 6 < c.size() && k0 == 0; ++k)
+    if (c[k].keyframe && c[k].direct_used && c[k + 1].windows_total == 0 && c[k + 2].windows_total == 0) k0 = k;
+  ASSERT_GT(k0, 0u) << "no keyframe taken on the fast path";
+  // The same drive with a blank frame two frames later: the fast path fails there, and the
+  // fallback matches the keyframe's windows from the pair it kept.
+  const std::size_t blank = k0 + 2;
+  StereoDownOdometer second(test::rigOf(simulator));
+  const auto runs = run(sc, {&second}, [blank](std::size_t k, std::vector<cv::Mat>& imgs) {
+    if (k == blank)
+      for (auto& m : imgs) m.setTo(cv::Scalar(40));
+  });
+  const auto& r = runs[0].results;
+  EXPECT_EQ(r[blank - 1].windows_total, 0);
+  EXPECT_EQ(r[blank].status, TrackingStatus::kLost);
+  EXPECT_GE(r[blank].windows_total, 10);  // matched now, 20 on this texture
+  for (std::size_t k = blank + 2; k < r.size(); ++k) EXPECT_EQ(r[k].status, TrackingStatus::kTracking) << k;
+  EXPECT_LT(std::abs(runs[0].distanceError()), 0.01) << runs[0].distanceError();
+}
+
 TEST(StereoDown, ArcGivesTheHeadingChange) {
   sim::Segment arc;
   arc.kind = sim::Segment::Kind::kArc;
