@@ -8,6 +8,7 @@
 #include <benchmark/benchmark.h>
 
 #include <memory>
+#include <opencv2/core.hpp>
 #include <vector>
 
 #include "agrivo/camera/stereo_rig.h"
@@ -54,6 +55,7 @@ ImageViewU8 view(const cv::Mat& m) {
 
 void runOdometer(benchmark::State& state, const StereoDownOptions& options) {
   const Pairs& p = pairs();
+  cv::setNumThreads(1);  // one core: no OpenCV worker threads inside the odometer either
   StereoDownOdometer odo(p.rig, options);
   std::size_t k = 0;
   int lost = 0;

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace agrivo::stereo_detail {
 
@@ -72,6 +74,31 @@ bool nccSurface(const Template& tpl, const ImageViewU8& img, int x0, int y0, int
   // - by template pixel: its value times a contiguous run of the image row, added to one
   //   accumulator per position, best for short or odd template rows over many positions
   //   (31 px windows over a disparity range: 2.2x; 15 px coarse windows: 5.6x).
+  // - for a square-ish search area (a temporal search of +-8 px or more) with a template of
+  //   16 px or more, OpenCV's cross-correlation (cv::matchTemplate, TM_CCORR: by the DFT for
+  //   such sizes), 2-3x faster than either loop there; its sums are in floating point (float
+  //   rounding, far below what moves a peak), normalised below exactly as the others.
+  if (n >= 16 && out->w >= 16 && out->h >= 16) {
+    const cv::Mat I(rh, rw, CV_8UC1, const_cast<std::uint8_t*>(img.row(ya) + xa),
+                    static_cast<std::size_t>(img.stride_bytes));
+    const cv::Mat T(n, n, CV_8UC1, const_cast<std::uint8_t*>(tpl.t.data()));
+    thread_local cv::Mat cc;
+    cv::matchTemplate(I, T, cc, cv::TM_CCORR);
+    for (int py = ya; py < yb; ++py) {
+      const float* crow = cc.ptr<float>(py - ya);
+      for (int px = xa; px < xb; ++px) {
+        const double si = static_cast<double>(box(s1, px - xa, py - ya));
+        const double sii = static_cast<double>(box(s2, px - xa, py - ya));
+        const double mi = si / count;
+        const double var_i = sii / count - mi * mi;
+        if (var_i <= 1e-9) continue;
+        const double num = static_cast<double>(crow[px - xa]) - count * tpl.mean * mi;
+        out->v[static_cast<std::size_t>(py - ya) * out->w + (px - xa)] =
+            std::clamp(num / (t_norm * std::sqrt(var_i)), -1.0, 1.0);
+      }
+    }
+    return true;
+  }
   const bool narrow = count * 255.0 * 255.0 < 2147483647.0;  // int32 cannot overflow
   const bool by_position = !narrow || out->w < 16 || (n >= 32 && n % 16 <= 4);
   thread_local std::vector<std::int32_t> acc32;
