@@ -5,10 +5,14 @@
 // (reset, not timed) at the end.
 //
 //   build/bin/bench_stereo_down                    # pairs_per_s is the figure to read
+// The counters ms_fast, ms_fast_keyframe, ms_windows give the mean time of each kind of frame
+// (aligned on the fast path; the same and a new keyframe; windows matched), *_share their
+// fraction of the frames.
 #include <benchmark/benchmark.h>
 
 #include <memory>
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 #include "agrivo/camera/stereo_rig.h"
@@ -59,6 +63,11 @@ void runOdometer(benchmark::State& state, const StereoDownOptions& options) {
   StereoDownOdometer odo(p.rig, options);
   std::size_t k = 0;
   int lost = 0;
+  // Where the time goes, from each result's time_ms: frames aligned on the fast path alone,
+  // fast-path frames that also made a new keyframe, and the rest (windows matched: first
+  // frames, fallbacks, the windows-every-frame variant).
+  double ms[3] = {0, 0, 0};
+  int count[3] = {0, 0, 0};
   for (auto _ : state) {
     if (k == p.images.size()) {
       state.PauseTiming();
@@ -69,12 +78,22 @@ void runOdometer(benchmark::State& state, const StereoDownOptions& options) {
     const StereoDownResult r =
         odo.process(view(p.images[k][0]), view(p.images[k][1]), p.stamps[k]);
     lost += r.status == TrackingStatus::kLost;
+    const bool fast = r.direct_used && r.windows_used == 0;
+    const int c = fast ? (r.keyframe ? 1 : 0) : 2;
+    ms[c] += r.time_ms;
+    ++count[c];
     benchmark::DoNotOptimize(r.pose_W_V);
     ++k;
   }
   state.counters["pairs_per_s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["lost"] = lost;
+  const char* names[3] = {"ms_fast", "ms_fast_keyframe", "ms_windows"};
+  const double n = static_cast<double>(count[0] + count[1] + count[2]);
+  for (int c = 0; c < 3; ++c) {
+    state.counters[names[c]] = count[c] > 0 ? ms[c] / count[c] : 0.0;
+    state.counters[std::string(names[c]) + "_share"] = n > 0 ? count[c] / n : 0.0;
+  }
 }
 
 void BM_StereoDownDefault(benchmark::State& state) {

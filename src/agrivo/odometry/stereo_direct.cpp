@@ -54,7 +54,9 @@ void bandStages(const ImageViewU8& img, double sigma, double highpass, cv::Mat* 
         float* o = small->ptr<float>(y);
         for (int x = 0; x < sw; ++x) {
           const std::uint16_t* c = col.data() + kReduce * x;
-          o[x] = static_cast<float>(c[0] + c[1] + c[2] + c[3]) * (1.0f / (kReduce * kReduce));
+          int sum = 0;
+          for (int i = 0; i < kReduce; ++i) sum += c[i];
+          o[x] = static_cast<float>(sum) * (1.0f / (kReduce * kReduce));
         }
       }
     } else {
@@ -65,21 +67,6 @@ void bandStages(const ImageViewU8& img, double sigma, double highpass, cv::Mat* 
     const double s = std::sqrt(std::max(highpass * highpass / (kReduce * kReduce) - 0.25, 0.25));
     cv::GaussianBlur(*small, *small, cv::Size(0, 0), s, s, cv::BORDER_REPLICATE);
   }
-}
-
-// The low-pass at full-resolution pixel (x, y): small enlarged bilinearly (pixel centres
-// aligned, the border replicated), as cv::resize with INTER_LINEAR maps it.
-inline double lowAt(const cv::Mat& small, double x, double y) {
-  const double sx = std::clamp((x + 0.5) * (1.0 / kReduce) - 0.5, 0.0, small.cols - 1.0);
-  const double sy = std::clamp((y + 0.5) * (1.0 / kReduce) - 0.5, 0.0, small.rows - 1.0);
-  const int x0 = std::min(static_cast<int>(sx), small.cols - 2), y0 = std::min(static_cast<int>(sy), small.rows - 2);
-  const double ax = sx - x0, ay = sy - y0;
-  const float* r0 = small.ptr<float>(y0) + x0;
-  const float* r1 = small.ptr<float>(y0 + 1) + x0;
-  const double a00 = r0[0], a10 = r0[1], a01 = r1[0], a11 = r1[1];
-  const double top = a00 + ax * (a10 - a00);
-  const double bot = a01 + ax * (a11 - a01);
-  return top + ay * (bot - top);
 }
 
 // The whole band-passed image: blurred minus small enlarged (or blurred alone when small is
@@ -93,16 +80,30 @@ void bandPassed(const cv::Mat& blurred, const cv::Mat& small, cv::Mat* low, cv::
   cv::subtract(blurred, *low, *band);
 }
 
-// Bilinear grey value at (x, y); the caller keeps (x, y) inside [0, w-1) x [0, h-1).
-inline double bilinear(const cv::Mat& img, double x, double y) {
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-  const double ax = x - x0, ay = y - y0;
+// Bilinear interpolation in a float image from the cell at (x0, y0), at offsets (ax, ay) in
+// [0, 1]; the caller keeps the cell inside the image.
+inline double bilinearCell(const cv::Mat& img, int x0, int y0, double ax, double ay) {
   const float* r0 = img.ptr<float>(y0) + x0;
   const float* r1 = img.ptr<float>(y0 + 1) + x0;
   const double a00 = r0[0], a10 = r0[1], a01 = r1[0], a11 = r1[1];
   const double top = a00 + ax * (a10 - a00);
   const double bot = a01 + ax * (a11 - a01);
   return top + ay * (bot - top);
+}
+
+// Bilinear grey value at (x, y); the caller keeps (x, y) inside [0, w-1) x [0, h-1).
+inline double bilinear(const cv::Mat& img, double x, double y) {
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  return bilinearCell(img, x0, y0, x - x0, y - y0);
+}
+
+// The low-pass at full-resolution pixel (x, y): small enlarged bilinearly (pixel centres
+// aligned, the border replicated), as cv::resize with INTER_LINEAR maps it.
+inline double lowAt(const cv::Mat& small, double x, double y) {
+  const double sx = std::clamp((x + 0.5) * (1.0 / kReduce) - 0.5, 0.0, small.cols - 1.0);
+  const double sy = std::clamp((y + 0.5) * (1.0 / kReduce) - 0.5, 0.0, small.rows - 1.0);
+  const int x0 = std::min(static_cast<int>(sx), small.cols - 2), y0 = std::min(static_cast<int>(sy), small.rows - 2);
+  return bilinearCell(small, x0, y0, sx - x0, sy - y0);
 }
 
 // Linear interpolation along one row.

@@ -219,7 +219,8 @@ struct StereoDownOdometer::Impl {
     double ext_heading = 0.0;
     cv::Mat coarse;  ///< the working left image downsampled (coarse_search_scale > 1)
     /// Windows not matched yet (a keyframe of the fast path, which does not use them): the
-    /// working pair kept, so that they can be matched when the fallback needs them.
+    /// working pair kept, so that they can be matched when the fallback needs them (the
+    /// buffers stay allocated from keyframe to keyframe; valid only while pending).
     bool windows_pending = false;
     bool pending_depth_trusted = false;
     cv::Mat left, right;
@@ -431,8 +432,6 @@ struct StereoDownOdometer::Impl {
                     bool lazy_windows = false) {
     kf.windows.clear();
     kf.windows_pending = false;
-    kf.left.release();
-    kf.right.release();
     kf.coarse = downsample(left);
     kf.T_W_K = T_W_V;
     kf.ext_heading = ext_heading;
@@ -451,6 +450,7 @@ struct StereoDownOdometer::Impl {
     if (lazy && direct.size() == 0) ensureWindows();
   }
 
+  /// An 8-bit cv::Mat header over a view's pixels, and a view of an 8-bit cv::Mat (no copies).
   static cv::Mat viewMat(const ImageViewU8& v) {
     return cv::Mat(v.height, v.width, CV_8UC1, const_cast<std::uint8_t*>(v.data), static_cast<std::size_t>(v.stride_bytes));
   }
@@ -463,8 +463,6 @@ struct StereoDownOdometer::Impl {
     if (!kf.windows_pending) return;
     kf.windows_pending = false;
     matchWindows(matView(kf.left), matView(kf.right), kf.pending_depth_trusted);
-    kf.left.release();
-    kf.right.release();
   }
 
   /// The keyframe's windows (kf.windows) from its pair.
@@ -571,9 +569,7 @@ struct StereoDownOdometer::Impl {
     if (s <= 1) return out;
     const int w = img.width / s, h = img.height / s;
     if (w < opt.coarse_window_size + 2 || h < opt.coarse_window_size + 2) return out;
-    const cv::Mat src(img.height, img.width, CV_8UC1, const_cast<std::uint8_t*>(img.data),
-                      static_cast<std::size_t>(img.stride_bytes));
-    cv::resize(src, out, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    cv::resize(viewMat(img), out, cv::Size(w, h), 0, 0, cv::INTER_AREA);
     return out;
   }
 
@@ -586,10 +582,8 @@ struct StereoDownOdometer::Impl {
     const cv::Mat cur = downsample(left);
     if (cur.size() != kf.coarse.size()) return std::nullopt;
     const int s = opt.coarse_search_scale, nc = opt.coarse_window_size, hc = nc / 2;
-    const ImageViewU8 kv(kf.coarse.ptr<std::uint8_t>(0), kf.coarse.cols, kf.coarse.rows,
-                         static_cast<std::ptrdiff_t>(kf.coarse.step[0]));
-    const ImageViewU8 cvw(cur.ptr<std::uint8_t>(0), cur.cols, cur.rows,
-                          static_cast<std::ptrdiff_t>(cur.step[0]));
+    const ImageViewU8 kv = matView(kf.coarse);
+    const ImageViewU8 cvw = matView(cur);
     std::vector<Eigen::Vector2d> shifts;
     std::vector<double> values;
     for (const KfWindow& w : kf.windows) {
@@ -640,12 +634,9 @@ struct StereoDownOdometer::Impl {
 
   ImageViewU8 prepare(const ImageViewU8& in, const UndistortMaps& maps, cv::Mat* work) const {
     if (!remap) return in;
-    const cv::Mat src(in.height, in.width, CV_8UC1, const_cast<std::uint8_t*>(in.data),
-                      static_cast<std::size_t>(in.stride_bytes));
-    cv::remap(src, *work, maps.map_x, maps.map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+    cv::remap(viewMat(in), *work, maps.map_x, maps.map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
               cv::Scalar(0));
-    return ImageViewU8(work->ptr<std::uint8_t>(0), work->cols, work->rows,
-                       static_cast<std::ptrdiff_t>(work->step[0]));
+    return matView(*work);
   }
 
   void checkImage(const ImageViewU8& img, const char* which) const {

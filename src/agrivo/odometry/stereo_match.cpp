@@ -46,7 +46,7 @@ bool nccSurface(const Template& tpl, const ImageViewU8& img, int x0, int y0, int
   const double t_norm = tpl.stddev * count;
   if (!(tpl.stddev > 1e-9)) return true;
   // Window sums of I and I^2 from integral images over the searched region; only the
-  // correlation sum T . I is computed per position (a dot product the compiler vectorises).
+  // correlation sum T . I is computed per position (below).
   const int rw = out->w + n - 1, rh = out->h + n - 1;
   thread_local std::vector<std::int64_t> s1, s2;
   s1.assign(static_cast<std::size_t>(rw + 1) * (rh + 1), 0);
@@ -66,86 +66,82 @@ bool nccSurface(const Template& tpl, const ImageViewU8& img, int x0, int y0, int
     const std::size_t W = static_cast<std::size_t>(rw + 1);
     return S[(y + n) * W + (x + n)] - S[y * W + (x + n)] - S[(y + n) * W + x] + S[y * W + x];
   };
-  // The correlation sums T . I of one output row, exact in integers, by one of two loop
-  // orders (whichever the compiler vectorises better for the shape; measured on x86-64 SSE2):
-  // - by position: a dot product per template row (int16 lanes, multiply-add pairs), best
-  //   when a template row is a multiple of 16 pixels or nearly, or when there are few
-  //   positions (the seed's 51 px windows, the left-right check's 7 positions);
-  // - by template pixel: its value times a contiguous run of the image row, added to one
-  //   accumulator per position, best for short or odd template rows over many positions
-  //   (31 px windows over a disparity range: 2.2x; 15 px coarse windows: 5.6x).
+  // The correlation sums T . I of every position (sums, row-major), by whichever method is
+  // fastest for the shape (measured on x86-64 SSE2), then one normalisation for all:
   // - for a square-ish search area (a temporal search of +-8 px or more) with a template of
   //   16 px or more, OpenCV's cross-correlation (cv::matchTemplate, TM_CCORR: by the DFT for
-  //   such sizes), 2-3x faster than either loop there; its sums are in floating point (float
-  //   rounding, far below what moves a peak), normalised below exactly as the others.
+  //   such sizes), 2-3x faster than either loop below there; its sums are in floating point
+  //   (float rounding, far below what moves a peak);
+  // - exact integer loops otherwise, in one of two orders:
+  //   - by position: a dot product per template row (int16 lanes, multiply-add pairs), best
+  //     when a template row is a multiple of 16 pixels or nearly, or when there are few
+  //     positions (the seed's 51 px stereo rows, the left-right check's 7 positions);
+  //   - by template pixel: its value times a contiguous run of the image row, added to one
+  //     accumulator per position, best for short or odd template rows over many positions
+  //     (31 px windows over a disparity range: 2.2x; 15 px coarse windows: 5.6x).
+  const std::size_t nw = static_cast<std::size_t>(out->w);
+  thread_local std::vector<double> sums;
+  sums.resize(nw * static_cast<std::size_t>(out->h));
   if (n >= 16 && out->w >= 16 && out->h >= 16) {
     const cv::Mat I(rh, rw, CV_8UC1, const_cast<std::uint8_t*>(img.row(ya) + xa),
                     static_cast<std::size_t>(img.stride_bytes));
     const cv::Mat T(n, n, CV_8UC1, const_cast<std::uint8_t*>(tpl.t.data()));
     thread_local cv::Mat cc;
     cv::matchTemplate(I, T, cc, cv::TM_CCORR);
-    for (int py = ya; py < yb; ++py) {
-      const float* crow = cc.ptr<float>(py - ya);
-      for (int px = xa; px < xb; ++px) {
-        const double si = static_cast<double>(box(s1, px - xa, py - ya));
-        const double sii = static_cast<double>(box(s2, px - xa, py - ya));
-        const double mi = si / count;
-        const double var_i = sii / count - mi * mi;
-        if (var_i <= 1e-9) continue;
-        const double num = static_cast<double>(crow[px - xa]) - count * tpl.mean * mi;
-        out->v[static_cast<std::size_t>(py - ya) * out->w + (px - xa)] =
-            std::clamp(num / (t_norm * std::sqrt(var_i)), -1.0, 1.0);
-      }
+    for (int y = 0; y < out->h; ++y) {
+      const float* crow = cc.ptr<float>(y);
+      double* srow = sums.data() + static_cast<std::size_t>(y) * nw;
+      for (std::size_t i = 0; i < nw; ++i) srow[i] = static_cast<double>(crow[i]);
     }
-    return true;
-  }
-  const bool narrow = count * 255.0 * 255.0 < 2147483647.0;  // int32 cannot overflow
-  const bool by_position = !narrow || out->w < 16 || (n >= 32 && n % 16 <= 4);
-  thread_local std::vector<std::int32_t> acc32;
-  thread_local std::vector<std::int64_t> acc64;
-  thread_local std::vector<std::int16_t> t16;
-  const std::size_t nw = static_cast<std::size_t>(out->w);
-  if (by_position) {
-    t16.resize(tpl.t.size());
-    for (std::size_t k = 0; k < tpl.t.size(); ++k) t16[k] = static_cast<std::int16_t>(tpl.t[k]);
-  }
-  for (int py = ya; py < yb; ++py) {
+  } else {
+    const bool narrow = count * 255.0 * 255.0 < 2147483647.0;  // int32 cannot overflow
+    const bool by_position = !narrow || out->w < 16 || (n >= 32 && n % 16 <= 4);
+    thread_local std::vector<std::int32_t> acc32;
+    thread_local std::vector<std::int16_t> t16;
     if (by_position) {
-      acc64.assign(nw, 0);
-      for (int px = xa; px < xb; ++px) {
-        std::int64_t sti = 0;
+      t16.resize(tpl.t.size());
+      for (std::size_t k = 0; k < tpl.t.size(); ++k) t16[k] = static_cast<std::int16_t>(tpl.t[k]);
+    }
+    for (int py = ya; py < yb; ++py) {
+      double* srow = sums.data() + static_cast<std::size_t>(py - ya) * nw;
+      if (by_position) {
+        for (int px = xa; px < xb; ++px) {
+          std::int64_t sti = 0;
+          for (int r = 0; r < n; ++r) {
+            const std::uint8_t* ip = img.row(py + r) + px;
+            const std::int16_t* tp = t16.data() + static_cast<std::size_t>(r) * n;
+            std::int32_t acc = 0;  // one row: at most 201 * 255 * 255
+            for (int k = 0; k < n; ++k) acc += static_cast<std::int32_t>(tp[k]) * static_cast<std::int16_t>(ip[k]);
+            sti += acc;
+          }
+          srow[px - xa] = static_cast<double>(sti);
+        }
+      } else {
+        acc32.assign(nw, 0);
+        std::int32_t* a = acc32.data();
         for (int r = 0; r < n; ++r) {
-          const std::uint8_t* ip = img.row(py + r) + px;
-          const std::int16_t* tp = t16.data() + static_cast<std::size_t>(r) * n;
-          std::int32_t acc = 0;  // one row: at most 201 * 255 * 255
-          for (int k = 0; k < n; ++k) acc += static_cast<std::int32_t>(tp[k]) * static_cast<std::int16_t>(ip[k]);
-          sti += acc;
+          const std::uint8_t* ip = img.row(py + r) + xa;
+          const std::uint8_t* tp = tpl.t.data() + static_cast<std::size_t>(r) * n;
+          for (int k = 0; k < n; ++k) {
+            const std::int32_t tk = tp[k];
+            const std::uint8_t* src = ip + k;
+            for (std::size_t i = 0; i < nw; ++i) a[i] += tk * static_cast<std::int32_t>(src[i]);
+          }
         }
-        acc64[static_cast<std::size_t>(px - xa)] = sti;
-      }
-    } else {
-      acc32.assign(nw, 0);
-      std::int32_t* a = acc32.data();
-      for (int r = 0; r < n; ++r) {
-        const std::uint8_t* ip = img.row(py + r) + xa;
-        const std::uint8_t* tp = tpl.t.data() + static_cast<std::size_t>(r) * n;
-        for (int k = 0; k < n; ++k) {
-          const std::int32_t tk = tp[k];
-          const std::uint8_t* src = ip + k;
-          for (std::size_t i = 0; i < nw; ++i) a[i] += tk * static_cast<std::int32_t>(src[i]);
-        }
+        for (std::size_t i = 0; i < nw; ++i) srow[i] = static_cast<double>(a[i]);
       }
     }
-    for (int px = xa; px < xb; ++px) {
-      const std::size_t i = static_cast<std::size_t>(px - xa);
-      const double sti = by_position ? static_cast<double>(acc64[i]) : static_cast<double>(acc32[i]);
-      const double si = static_cast<double>(box(s1, px - xa, py - ya));
-      const double sii = static_cast<double>(box(s2, px - xa, py - ya));
+  }
+  for (int y = 0; y < out->h; ++y) {
+    for (int x = 0; x < out->w; ++x) {
+      const double si = static_cast<double>(box(s1, x, y));
+      const double sii = static_cast<double>(box(s2, x, y));
       const double mi = si / count;
       const double var_i = sii / count - mi * mi;
       if (var_i <= 1e-9) continue;
-      const double num = sti - count * tpl.mean * mi;
-      out->v[static_cast<std::size_t>(py - ya) * out->w + (px - xa)] = num / (t_norm * std::sqrt(var_i));
+      const std::size_t k = static_cast<std::size_t>(y) * nw + static_cast<std::size_t>(x);
+      const double num = sums[k] - count * tpl.mean * mi;
+      out->v[k] = std::clamp(num / (t_norm * std::sqrt(var_i)), -1.0, 1.0);
     }
   }
   return true;
