@@ -137,6 +137,25 @@ bool replayCache(const std::string& path, sim::FrameSink* sink) {
 
 }  // namespace
 
+const char* const kUsage =
+    "Evaluation of the mono ground odometer on the simulated seed-000 scenarios: renders each\n"
+    "scenario in memory (the simulator's rig, noise and ground truth), runs the seed and the\n"
+    "default preset side by side on the same frames and prints the acceptance table:\n"
+    "end-point error as % of the path, heading error at the end, lost frames, time per frame.\n"
+    "\n"
+    "  build/bin/eval_mono_ground                      # all seven acceptance scenarios\n"
+    "  build/bin/eval_mono_ground mono-spin-180 --threads 2 --max-frames 200\n"
+    "  build/bin/eval_mono_ground --default-only --config my_options.yaml --verbose\n"
+    "  build/bin/eval_mono_ground mono-aisle-3m --cache /tmp/frames   # render once, then reuse\n"
+    "  build/bin/eval_mono_ground mono-straight-concrete-1.52m --seed 7   # another texture/noise draw\n"
+    "  build/bin/eval_mono_ground my_scenario.yaml       # a scenario file (docs/simulator.md)\n"
+    "\n"
+    "--seed N replaces the scenario's seed (texture, noise, path perturbations): the spread over\n"
+    "seeds shows how much of a figure is chance.\n"
+    "--cache DIR keeps each scenario's rendered frames in DIR/<scenario>[-s<seed>][-<max frames>].frames\n"
+    "(raw 8-bit images with their stamps and true poses) and reads them back on later runs instead\n"
+    "of rendering: for tuning only (a changed renderer needs a fresh cache).\n";
+
 int main(int argc, char** argv) {
   std::vector<std::string> names;
   int threads = 1;
@@ -155,7 +174,15 @@ int main(int argc, char** argv) {
     else if (a == "--default-only") only_default = true;
     else if (a == "--cache" && i + 1 < argc) cache = argv[++i];
     else if (a == "--seed" && i + 1 < argc) seed = std::atoll(argv[++i]);
-    else names.push_back(a);
+    else if (a == "-h" || a == "--help") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (a.rfind("--", 0) == 0) {
+      std::fprintf(stderr, "%s: unknown option '%s' (see --help)\n", argv[0], a.c_str());
+      return 2;
+    } else {
+      names.push_back(a);
+    }
   }
   if (names.empty())
     names = {"mono-straight-tape-3.05m",  "mono-straight-concrete-1.52m",

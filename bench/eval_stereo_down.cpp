@@ -95,6 +95,21 @@ class Sink : public sim::FrameSink {
 
 }  // namespace
 
+const char* const kUsage =
+    "Evaluation of the downward stereo odometer (issue 5) on the simulated seed-001 sequences:\n"
+    "renders each scenario once (SequenceSimulator::run, both cores) and feeds every frame to the\n"
+    "seed preset and the default preset, then prints the acceptance table.\n"
+    "\n"
+    "  build/bin/eval_stereo_down                       # all lathe tracks, dynamic, field\n"
+    "  build/bin/eval_stereo_down lathe-soil-flat ...   # some scenarios\n"
+    "  options: --threads N (render threads, default 2), --frames N (first N frames only),\n"
+    "           --mono (also the mono-downward mode on the left camera), --verbose (per frame),\n"
+    "           --options FILE (YAML overriding the default preset's options),\n"
+    "           --cache DIR (keep the rendered frames as PNG there and reuse them: development)\n"
+    "\n"
+    "Distance error: (|t_end| - |t_end_true|) / |t_end_true| of the planar end position (%);\n"
+    "end-point error: |t_end - t_end_true| / path length (%); heading error at the end (deg).\n";
+
 int main(int argc, char** argv) {
   std::vector<std::string> names;
   int threads = 2, frames = 0;
@@ -108,7 +123,15 @@ int main(int argc, char** argv) {
     else if (a == "--verbose") verbose = true;
     else if (a == "--cache" && i + 1 < argc) cache = argv[++i];
     else if (a == "--options" && i + 1 < argc) options_file = argv[++i];
-    else names.push_back(a);
+    else if (a == "-h" || a == "--help") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (a.rfind("--", 0) == 0) {
+      std::fprintf(stderr, "%s: unknown option '%s' (see --help)\n", argv[0], a.c_str());
+      return 2;
+    } else {
+      names.push_back(a);
+    }
   }
   if (names.empty()) {
     for (const auto& info : sim::scenarioNames())

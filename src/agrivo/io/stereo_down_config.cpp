@@ -76,6 +76,7 @@ const std::vector<Field>& fields() {
       field("direct_refinement", &O::direct_refinement),
       field("direct_fast_path", &O::direct_fast_path),
       field("direct_keyframe_rms_ratio", &O::direct_keyframe_rms_ratio),
+      field("direct_disparity_prior", &O::direct_disparity_prior),
       field("direct_cell_px", &O::direct_cell_px),
       field("direct_stereo_window", &O::direct_stereo_window),
       field("direct_min_gradient", &O::direct_min_gradient),

@@ -115,6 +115,7 @@ inline double rowLinear(const std::uint8_t* row, double x) {
 
 struct StereoPoint {
   bool ok = false;
+  bool at_edge = false;  // failed with the highest ZNCC on the first or last candidate
   double d = 0;  // disparity without the principal-point offset
 };
 
@@ -193,7 +194,11 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   for (int c = 1; c < nc; ++c)
     if (ncc[static_cast<std::size_t>(c)] > ncc[static_cast<std::size_t>(best)]) best = c;
   const double pv = ncc[static_cast<std::size_t>(best)];
-  if (pv < o.min_stereo_ncc || best == 0 || best == nc - 1) return out;
+  if (best == 0 || best == nc - 1) {
+    out.at_edge = true;
+    return out;
+  }
+  if (pv < o.min_stereo_ncc) return out;
   // Uniqueness: the best other local maximum well below.
   for (int c = 1; c + 1 < nc; ++c) {
     if (std::abs(c - best) <= 1) continue;
@@ -252,7 +257,7 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
     a += delta.y();
     b += delta.z();
     if (std::abs(s) > 1.5) return out;
-    if (std::abs(delta.x()) < 1e-4) {
+    if (std::abs(delta.x()) < 1e-3) {
       converged = true;
       break;
     }
@@ -266,10 +271,49 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
 }  // namespace
 
 int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, const DirectGeometry& g,
-                          double d_lo, double d_hi, const DirectOptions& o, bool left_is_last_tracked) {
+                          double d_lo, double d_hi, const DirectOptions& o, bool left_is_last_tracked,
+                          const SE3d* T_C_K_prior) {
+  const int W = left.width, H = left.height;
+  // The disparity prior: per tile, the range of the current points' disparities as seen from
+  // the new camera, then over each tile and its 8 neighbours (a leaf edge's two depths, and
+  // surface between the points, stay inside), widened by the margin.
+  const int tile = o.prior_tile_px;
+  const int tw = tile > 0 ? (W + tile - 1) / tile : 0, th = tile > 0 ? (H + tile - 1) / tile : 0;
+  bool have_prior = false;
+  if (T_C_K_prior && tile > 0 && !pts_.empty()) {
+    const std::size_t nt = static_cast<std::size_t>(tw) * static_cast<std::size_t>(th);
+    work_.tile_lo.assign(nt, 1e30f);
+    work_.tile_hi.assign(nt, -1e30f);
+    const Eigen::Matrix3d R = T_C_K_prior->rotation();
+    const Eigen::Vector3d t = T_C_K_prior->translation();
+    for (const Point& p : pts_) {
+      const Eigen::Vector3d P = R * p.P + t;
+      if (!(P.z() > 1e-6)) continue;
+      const double u = g.fx * P.x() / P.z() + g.cx, v = g.fy * P.y() / P.z() + g.cy;
+      if (!(u >= 0 && v >= 0 && u < W && v < H)) continue;
+      const std::size_t k = static_cast<std::size_t>(static_cast<int>(v) / tile) * static_cast<std::size_t>(tw) +
+                            static_cast<std::size_t>(static_cast<int>(u) / tile);
+      const auto d = static_cast<float>(g.fx * g.baseline / P.z());
+      work_.tile_lo[k] = std::min(work_.tile_lo[k], d);
+      work_.tile_hi[k] = std::max(work_.tile_hi[k], d);
+      have_prior = true;
+    }
+    work_.prior_lo.assign(nt, 1e30f);
+    work_.prior_hi.assign(nt, -1e30f);
+    for (int ty = 0; ty < th; ++ty)
+      for (int tx = 0; tx < tw; ++tx) {
+        const std::size_t k = static_cast<std::size_t>(ty * tw + tx);
+        for (int ny = std::max(0, ty - 1); ny <= std::min(th - 1, ty + 1); ++ny)
+          for (int nx = std::max(0, tx - 1); nx <= std::min(tw - 1, tx + 1); ++nx) {
+            const std::size_t j = static_cast<std::size_t>(ny * tw + nx);
+            work_.prior_lo[k] = std::min(work_.prior_lo[k], work_.tile_lo[j]);
+            work_.prior_hi[k] = std::max(work_.prior_hi[k], work_.tile_hi[j]);
+          }
+      }
+  }
+  const auto margin_px = static_cast<float>(o.prior_margin_px);
   pts_.clear();
   g_ = g;
-  const int W = left.width, H = left.height;
   const int h = o.stereo_window / 2;
   const int margin = h + 4;  // the refinement's reads around the left window too
   const double off = g.cx - g.cx1;
@@ -281,26 +325,51 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   cv::Sobel(ls, work_.gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
   cv::Sobel(ls, work_.gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
   const int cell = o.cell_px;
+  // Each cell's strongest gradient: the squared magnitudes of a row of cells and their
+  // column-wise maxima (both vectorised), the cell's maximum from those, and only where it is
+  // strong enough the first pixel (in raster order) that holds it.
+  const auto cw = static_cast<std::size_t>(W);
+  work_.mag2.resize(static_cast<std::size_t>(cell) * cw);
+  work_.colmax.resize(cw);
   for (int y0 = margin; y0 + cell <= H - margin; y0 += cell) {
+    float* cm = work_.colmax.data();
+    for (int r = 0; r < cell; ++r) {
+      const float* gxr = work_.gx.ptr<float>(y0 + r);
+      const float* gyr = work_.gy.ptr<float>(y0 + r);
+      float* m2 = work_.mag2.data() + static_cast<std::size_t>(r) * cw;
+      for (int u = 0; u < W; ++u) m2[u] = gxr[u] * gxr[u] + gyr[u] * gyr[u];
+      if (r == 0)
+        for (int u = 0; u < W; ++u) cm[u] = m2[u];
+      else
+        for (int u = 0; u < W; ++u) cm[u] = cm[u] < m2[u] ? m2[u] : cm[u];
+    }
     for (int x0 = margin; x0 + cell <= W - margin; x0 += cell) {
+      float best = cm[x0];
+      for (int u = x0 + 1; u < x0 + cell; ++u) best = best < cm[u] ? cm[u] : best;
+      if (!(best > static_cast<float>(min_g2))) continue;
       int bu = -1, bv = -1;
-      float best = static_cast<float>(min_g2);
-      for (int v = y0; v < y0 + cell; ++v) {
-        const float* gxr = work_.gx.ptr<float>(v);
-        const float* gyr = work_.gy.ptr<float>(v);
-        for (int u = x0; u < x0 + cell; ++u) {
-          const float m2 = gxr[u] * gxr[u] + gyr[u] * gyr[u];
-          if (m2 > best) {
-            best = m2;
+      for (int r = 0; r < cell && bu < 0; ++r) {
+        const float* m2 = work_.mag2.data() + static_cast<std::size_t>(r) * cw;
+        for (int u = x0; u < x0 + cell; ++u)
+          if (m2[u] == best) {
             bu = u;
-            bv = v;
+            bv = y0 + r;
+            break;
           }
-        }
       }
-      if (bu < 0) continue;
       const double bgx = static_cast<double>(work_.gx.at<float>(bv, bu));
       const double bgy = static_cast<double>(work_.gy.at<float>(bv, bu));
-      const StereoPoint sp = matchPoint(left, right, bu, bv, off, d_lo, d_hi, o);
+      StereoPoint sp;
+      const std::size_t k =
+          have_prior ? static_cast<std::size_t>((bv / tile) * tw + bu / tile) : std::size_t{0};
+      if (have_prior && work_.prior_hi[k] >= work_.prior_lo[k]) {
+        const double lo = std::max(d_lo, static_cast<double>(work_.prior_lo[k] - margin_px));
+        const double hi = std::min(d_hi, static_cast<double>(work_.prior_hi[k] + margin_px));
+        if (hi - lo >= 2.0) sp = matchPoint(left, right, bu, bv, off, lo, hi, o);
+        if (hi - lo < 2.0 || (!sp.ok && sp.at_edge)) sp = matchPoint(left, right, bu, bv, off, d_lo, d_hi, o);
+      } else {
+        sp = matchPoint(left, right, bu, bv, off, d_lo, d_hi, o);
+      }
       if (!sp.ok) continue;
       const double Z = g.fx * g.baseline / sp.d;
       Point p;

@@ -45,6 +45,12 @@ struct DirectOptions {
   /// brightness changes a point meets as it crosses the image (vignetting, shading), which a
   /// global gain cannot model, are removed. 0: off.
   double highpass_sigma = 6.0;
+  /// Disparity prior (build with a motion from the previous keyframe): a new point's
+  /// disparity is searched within the range of the previous keyframe's points that project
+  /// into its tile of this side (px) or the 8 around it, widened by prior_margin_px; the whole
+  /// range where none do, or where the peak lies on the prior range's edge. 0: off.
+  int prior_tile_px = 32;
+  double prior_margin_px = 4.0;  ///< widening of a tile's prior range on each side (px)
 };
 
 /// Median (the upper one of an even count; 0 for none), shared by the stereo odometer.
@@ -75,8 +81,11 @@ class DirectKeyframe {
   /// [d_lo, d_hi] (px, without the principal-point offset). Returns the number of points.
   /// left_is_last_tracked: left is the image the last track() call aligned (with the same
   /// options), whose filtered stages are reused instead of computed again.
+  /// T_C_K_prior (optional): the new left camera <- this object's current keyframe camera;
+  /// the current points, moved by it, give the disparity prior (DirectOptions::prior_tile_px).
   int build(const ImageViewU8& left, const ImageViewU8& right, const DirectGeometry& g, double d_lo,
-            double d_hi, const DirectOptions& o, bool left_is_last_tracked = false);
+            double d_hi, const DirectOptions& o, bool left_is_last_tracked = false,
+            const SE3d* T_C_K_prior = nullptr);
   int size() const { return static_cast<int>(pts_.size()); }
   void clear() { pts_.clear(); }
   /// Aligns the current left image, starting from T_C_K_init. (Not const: it reuses the
@@ -100,6 +109,8 @@ class DirectKeyframe {
     cv::Mat gx, gy;             ///< the keyframe's Sobel gradients (grey / px)
     std::vector<double> residual, abs_residual;
     std::vector<char> in_view;
+    std::vector<float> prior_lo, prior_hi, tile_lo, tile_hi;  ///< disparity prior per tile (px)
+    std::vector<float> mag2, colmax;  ///< a row of cells' squared gradients, their column maxima
   } work_;
 };
 

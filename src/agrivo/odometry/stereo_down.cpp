@@ -430,6 +430,9 @@ struct StereoDownOdometer::Impl {
   /// more than 5 % from it in median disparity) or the points cannot be built without them.
   void makeKeyframe(const ImageViewU8& left, const ImageViewU8& right, bool depth_trusted,
                     bool lazy_windows = false) {
+    // The previous keyframe's camera as seen from this one (for the points' disparity prior).
+    const SE3d T_C_Kprev = T_B_R0.inverse() * T_K_V.inverse() * T_B_R0;
+    const bool prior = depth_trusted && opt.direct_disparity_prior;
     kf.windows.clear();
     kf.windows_pending = false;
     kf.coarse = downsample(left);
@@ -446,7 +449,7 @@ struct StereoDownOdometer::Impl {
     } else {
       matchWindows(left, right, depth_trusted);
     }
-    buildDirect(left, right);
+    buildDirect(left, right, prior ? &T_C_Kprev : nullptr);
     if (lazy && direct.size() == 0) ensureWindows();
   }
 
@@ -538,11 +541,15 @@ struct StereoDownOdometer::Impl {
     }
   }
 
-  /// The direct refinement's points of the keyframe (none when the refinement is off).
-  void buildDirect(const ImageViewU8& left, const ImageViewU8& right) {
-    direct.clear();
+  /// The direct refinement's points of the keyframe (none when the refinement is off);
+  /// T_C_Kprev: this camera <- the previous keyframe's, for the disparity prior (optional).
+  void buildDirect(const ImageViewU8& left, const ImageViewU8& right, const SE3d* T_C_Kprev = nullptr) {
     direct_first_rms = 0.0;
-    if (!directOn()) return;
+    if (!directOn()) {
+      direct.clear();
+      return;
+    }
+    // (build() replaces the points; they are kept until then for the prior.)
     // Points' disparities searched from 0.75 x the windows' smallest to 1.3 x their largest
     // (plants above, holes below the windows' centres), within the height range.
     const double d_min = fx * baseline / opt.max_height_m, d_max = fx * baseline / opt.min_height_m;
@@ -551,7 +558,8 @@ struct StereoDownOdometer::Impl {
       lo = std::max(d_min, 0.75 * window_range_lo);
       hi = std::min(d_max, 1.3 * window_range_hi);
     }
-    if (hi > lo && direct.build(left, right, dgeom, lo, hi, dopt, direct_tracked_left) > 0) {
+    if (!(hi > lo)) direct.clear();
+    if (hi > lo && direct.build(left, right, dgeom, lo, hi, dopt, direct_tracked_left, T_C_Kprev) > 0) {
       std::vector<double> z, d;
       for (const Eigen::Vector3d& P : direct.points()) {
         z.push_back((T_B_R0 * P).z());

@@ -163,6 +163,11 @@ struct StereoDownOptions {
   /// first frame's against the same keyframe (the view has changed: parallax of plants,
   /// occlusions; the windows' keyframe_min_peak rule is not evaluated on the fast path).
   double direct_keyframe_rms_ratio = 1.5;
+  /// A keyframe taken while tracking searches each new point's disparity near those of the
+  /// previous keyframe's points around it, seen from the new camera (plus a margin; the whole
+  /// range where there are none or the peak lies on the range's edge): about 5x fewer ZNCC
+  /// candidates. False: every point searches the windows' whole disparity range.
+  bool direct_disparity_prior = true;
   /// Side of the cells that each give the direct refinement at most one point (px).
   int direct_cell_px = 8;
   /// Side of the ZNCC window that gives each point its disparity (px, odd, 5..31).
