@@ -6,6 +6,7 @@
 //   build/bin/eval_stereo_down lathe-soil-flat ...   # some scenarios
 //   options: --threads N (render threads, default 2), --frames N (first N frames only),
 //            --mono (also the mono-downward mode on the left camera), --verbose (per frame),
+//            --default-only (not the seed preset),
 //            --options FILE (YAML overriding the default preset's options),
 //            --cache DIR (keep the rendered frames as PNG there and reuse them: development)
 //
@@ -104,6 +105,7 @@ const char* const kUsage =
     "  build/bin/eval_stereo_down lathe-soil-flat ...   # some scenarios\n"
     "  options: --threads N (render threads, default 2), --frames N (first N frames only),\n"
     "           --mono (also the mono-downward mode on the left camera), --verbose (per frame),\n"
+    "           --default-only (not the seed preset),\n"
     "           --options FILE (YAML overriding the default preset's options),\n"
     "           --cache DIR (keep the rendered frames as PNG there and reuse them: development)\n"
     "\n"
@@ -113,7 +115,7 @@ const char* const kUsage =
 int main(int argc, char** argv) {
   std::vector<std::string> names;
   int threads = 2, frames = 0;
-  bool mono = false, verbose = false;
+  bool mono = false, verbose = false, default_only = false;
   std::string cache, options_file;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -121,6 +123,7 @@ int main(int argc, char** argv) {
     else if (a == "--frames" && i + 1 < argc) frames = std::atoi(argv[++i]);
     else if (a == "--mono") mono = true;
     else if (a == "--verbose") verbose = true;
+    else if (a == "--default-only") default_only = true;
     else if (a == "--cache" && i + 1 < argc) cache = argv[++i];
     else if (a == "--options" && i + 1 < argc) options_file = argv[++i];
     else if (a == "-h" || a == "--help") {
@@ -154,7 +157,8 @@ int main(int argc, char** argv) {
       const auto cams = simulator.writtenCalibrations();
       StereoRig rig{cams[0].camera, cams[1].camera, cams[0].T_BS, cams[1].T_BS};
       std::vector<Run> runs;
-      runs.push_back({"seed", std::make_unique<StereoDownOdometer>(rig, StereoDownOptions::seedPreset()), {}, 0, 0, 0, 0, 0, 0});
+      if (!default_only)
+        runs.push_back({"seed", std::make_unique<StereoDownOdometer>(rig, StereoDownOptions::seedPreset()), {}, 0, 0, 0, 0, 0, 0});
       runs.push_back({"default", std::make_unique<StereoDownOdometer>(rig, def_opt), {}, 0, 0, 0, 0, 0, 0});
       if (mono)
         runs.push_back({"mono-default", std::make_unique<StereoDownOdometer>(cams[0].camera, cams[0].T_BS, def_opt), {}, 0, 0, 0, 0, 0, 0});
@@ -204,16 +208,17 @@ int main(int argc, char** argv) {
         std::printf("%-30s %-14s %9.2f %9.2f %9.4f %9.4f %6.3f %5d %5d %8.3f\n", name.c_str(),
                     r.name.c_str(), 1000 * t_true, 1000 * t_est, derr, eerr, dth, r.lost,
                     r.keyframes, r.time_ms / std::max(1, r.frames));
-        if (lathe && k < 3) {
-          sum_abs[k] += std::abs(derr);
-          worst[k] = std::max(worst[k], std::abs(derr));
+        const std::size_t pk = r.name == "seed" ? 0 : r.name == "default" ? 1 : 2;
+        if (lathe) {
+          sum_abs[pk] += std::abs(derr);
+          worst[pk] = std::max(worst[pk], std::abs(derr));
         }
       }
       std::fflush(stdout);
     }
     if (lathe_count > 0) {
       const char* pn[3] = {"seed", "default", "mono-default"};
-      for (std::size_t k = 0; k < (mono ? 3u : 2u); ++k)
+      for (std::size_t k = default_only ? 1u : 0u; k < (mono ? 3u : 2u); ++k)
         std::printf("lathe tracks (%d), %-12s: mean |distance error| %.4f %%, worst %.4f %%\n",
                     lathe_count, pn[k], sum_abs[k] / lathe_count, worst[k]);
     }

@@ -1,6 +1,6 @@
 # The downward stereo odometer (seed 001): matching helpers, options and their YAML, the
 # odometer on fast flat simulated scenes; the seed's sequences under LABELS acceptance.
-agrivo_add_test(test_stereo_match SOURCES test_stereo_match.cpp DEPS agrivo::odometry opencv_core)
+agrivo_add_test(test_stereo_match SOURCES test_stereo_match.cpp DEPS agrivo::odometry opencv_core opencv_imgproc)
 agrivo_add_test(test_stereo_down_config SOURCES test_stereo_down_config.cpp DEPS agrivo::io agrivo::odometry)
 agrivo_add_test(test_stereo_down SOURCES test_stereo_down.cpp
                 DEPS agrivo::odometry agrivo::sim agrivo::camera opencv_imgproc)

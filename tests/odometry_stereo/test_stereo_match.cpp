@@ -9,6 +9,9 @@
 #include <random>
 #include <vector>
 
+#include <opencv2/imgproc.hpp>
+
+#include "agrivo/odometry/stereo_direct.h"
 #include "agrivo/odometry/stereo_match.h"
 
 namespace agrivo::stereo_detail {
@@ -132,6 +135,32 @@ TEST(StereoMatch, FlatTemplateHasNoDefinedNcc) {
   EXPECT_FALSE(selectPeak(s, Eigen::Vector2d(5, 5), GateOptions{}).valid);
   Eigen::Vector2d pos(10, 10);
   EXPECT_FALSE(refineTranslation(t, v, &pos, 5));
+}
+
+// The direct refinement's blurred pixels of the tracked image, computed one at a time, equal
+// the whole image blurred by OpenCV (borders replicated), inside and at the borders.
+TEST(StereoDirect, BlurredPixelEqualsTheBlurredImage) {
+  const int w = 40, h = 30;
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<int> grey(0, 255);
+  cv::Mat img(h, w, CV_8UC1);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) img.at<std::uint8_t>(v, u) = static_cast<std::uint8_t>(grey(rng));
+  const ImageViewU8 view(img.ptr<std::uint8_t>(0), w, h, static_cast<std::ptrdiff_t>(img.step[0]));
+  for (const double sigma : {1.0, 2.0}) {
+    const int k = 2 * static_cast<int>(std::ceil(2.5 * sigma)) + 1;
+    const cv::Mat g = cv::getGaussianKernel(k, sigma, CV_32F);
+    cv::Mat blurred;
+    cv::sepFilter2D(img, blurred, CV_32F, g, g, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+    double worst = 0;
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u)
+        worst = std::max(worst, std::abs(static_cast<double>(blurredPixel(view, g.ptr<float>(0), k, u, v) -
+                                                             blurred.at<float>(v, u))));
+    EXPECT_LT(worst, 1e-3) << "sigma " << sigma;
+  }
+  const float one = 1.0f;  // the single tap 1: no blur
+  EXPECT_EQ(blurredPixel(view, &one, 1, 7, 9), static_cast<float>(img.at<std::uint8_t>(9, 7)));
 }
 
 }  // namespace

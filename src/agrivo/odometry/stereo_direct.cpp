@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <opencv2/core.hpp>
@@ -16,28 +17,62 @@ double median(std::vector<double> v) {
   return v[m];
 }
 
+float blurredPixel(const ImageViewU8& img, const float* g, int k, int x, int y) {
+  const int r = k / 2;
+  float out = 0.0f;
+  if (x >= r && y >= r && x + r < img.width && y + r < img.height) {
+    for (int j = 0; j < k; ++j) {
+      const std::uint8_t* row = img.row(y - r + j) + (x - r);
+      float h = 0.0f;
+      for (int i = 0; i < k; ++i) h += g[i] * static_cast<float>(row[i]);
+      out += g[j] * h;
+    }
+  } else {
+    for (int j = 0; j < k; ++j) {
+      const std::uint8_t* row = img.row(std::clamp(y - r + j, 0, img.height - 1));
+      float h = 0.0f;
+      for (int i = 0; i < k; ++i) h += g[i] * static_cast<float>(row[std::clamp(x - r + i, 0, img.width - 1)]);
+      out += g[j] * h;
+    }
+  }
+  return out;
+}
+
 namespace {
 
 constexpr int kReduce = 4;  // the low-pass is taken on the image reduced this many times
 
 // The two stages of the band-pass (DirectOptions::smooth_sigma, highpass_sigma):
-// - blurred: the image as float, blurred by a Gaussian of sigma px (none for sigma <= 0);
-// - small (when highpass > 0): its low-pass of highpass px, taken on the image reduced 4x
-//   (area average, then a Gaussian of highpass / 4): the same low-pass to within a fraction
-//   of a grey level at a tenth of the cost. The band-passed image is blurred minus small
-//   enlarged bilinearly (lowAt, or bandPassed for the whole image).
+// - blurStage: the image as float, blurred by the Gaussian of sigma px (blurKernel; none for
+//   sigma <= 0); the tracked frame computes only the pixels its points need (blurredPixel);
+// - lowStage, small (when highpass > 0): its low-pass of highpass px, taken on the image
+//   reduced 4x (area average, then a Gaussian of highpass / 4): the same low-pass to within a
+//   fraction of a grey level at a tenth of the cost. The band-passed image is blurred minus
+//   small enlarged bilinearly (lowAt, or bandPassed for the whole image).
 // The buffers are kept by the caller, so that no frame allocates them again.
-void bandStages(const ImageViewU8& img, double sigma, double highpass, cv::Mat* blurred, cv::Mat* small) {
+// The Gaussian of the blur (DirectOptions::smooth_sigma; the single tap 1 for none).
+std::vector<float> blurKernel(double sigma) {
+  if (!(sigma > 0)) return {1.0f};
+  const int k = 2 * static_cast<int>(std::ceil(2.5 * sigma)) + 1;
+  const cv::Mat g = cv::getGaussianKernel(k, sigma, CV_32F);
+  return std::vector<float>(g.ptr<float>(0), g.ptr<float>(0) + k);
+}
+
+void blurStage(const ImageViewU8& img, const std::vector<float>& kernel, cv::Mat* blurred) {
   const cv::Mat in(img.height, img.width, CV_8UC1, const_cast<std::uint8_t*>(img.data),
                    static_cast<std::size_t>(img.stride_bytes));
-  if (sigma > 0) {
+  if (kernel.size() > 1) {
     // Straight from 8 bits to float (one pass fewer than converting, then blurring).
-    const int k = 2 * static_cast<int>(std::ceil(2.5 * sigma)) + 1;
-    const cv::Mat g = cv::getGaussianKernel(k, sigma, CV_32F);
+    const cv::Mat g(static_cast<int>(kernel.size()), 1, CV_32F, const_cast<float*>(kernel.data()));
     cv::sepFilter2D(in, *blurred, CV_32F, g, g, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
   } else {
     in.convertTo(*blurred, CV_32F);
   }
+}
+
+void lowStage(const ImageViewU8& img, double highpass, cv::Mat* small) {
+  const cv::Mat in(img.height, img.width, CV_8UC1, const_cast<std::uint8_t*>(img.data),
+                   static_cast<std::size_t>(img.stride_bytes));
   if (highpass > 0) {
     const int sw = (img.width + kReduce - 1) / kReduce, sh = (img.height + kReduce - 1) / kReduce;
     if (img.width % kReduce == 0 && img.height % kReduce == 0) {
@@ -91,12 +126,6 @@ inline double bilinearCell(const cv::Mat& img, int x0, int y0, double ax, double
   return top + ay * (bot - top);
 }
 
-// Bilinear grey value at (x, y); the caller keeps (x, y) inside [0, w-1) x [0, h-1).
-inline double bilinear(const cv::Mat& img, double x, double y) {
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-  return bilinearCell(img, x0, y0, x - x0, y - y0);
-}
-
 // The low-pass at full-resolution pixel (x, y): small enlarged bilinearly (pixel centres
 // aligned, the border replicated), as cv::resize with INTER_LINEAR maps it.
 inline double lowAt(const cv::Mat& small, double x, double y) {
@@ -143,51 +172,60 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   const int xr_hi = std::min(R.width - h - 5, static_cast<int>(std::ceil(u - d_lo - off)));
   if (xr_hi - xr_lo < 2) return out;
   const int nc = xr_hi - xr_lo + 1;
-  // ZNCC of every candidate in integers: window sums of R and R^2 by sliding column sums,
-  // the cross sums R . T accumulated for all candidates at once (contiguous, vectorised).
+  // ZNCC of every candidate: window sums of R and R^2 by sliding column sums, the cross sums
+  // R . T accumulated for all candidates at once (contiguous, vectorised). In float, whose
+  // sums of these integer products are exact up to 2^24 (windows up to 15 px).
   thread_local std::vector<double> ncc;
-  thread_local std::vector<std::int32_t> acc, col1, col2;
+  thread_local std::vector<float> acc, col1, col2, rf;
   ncc.resize(static_cast<std::size_t>(nc));
-  acc.assign(static_cast<std::size_t>(nc), 0);
+  acc.assign(static_cast<std::size_t>(nc), 0.0f);
   const int span = nc + n - 1;
-  col1.assign(static_cast<std::size_t>(span), 0);
-  col2.assign(static_cast<std::size_t>(span), 0);
+  col1.assign(static_cast<std::size_t>(span), 0.0f);
+  col2.assign(static_cast<std::size_t>(span), 0.0f);
+  rf.resize(static_cast<std::size_t>(span));
   std::int64_t St = 0, Stt = 0;
   for (int dy = -h; dy <= h; ++dy) {
     const std::uint8_t* rrow = R.row(v + dy) + (xr_lo - h);
     const std::uint8_t* lrow = L.row(v + dy) + (u - h);
+    float* rfp = rf.data();
+    float* c1 = col1.data();
+    float* c2 = col2.data();
     for (int x = 0; x < span; ++x) {
-      const std::int32_t r = rrow[x];
-      col1[static_cast<std::size_t>(x)] += r;
-      col2[static_cast<std::size_t>(x)] += r * r;
+      const auto r = static_cast<float>(rrow[x]);
+      rfp[x] = r;
+      c1[x] += r;
+      c2[x] += r * r;
     }
     for (int dx = 0; dx < n; ++dx) {
       const std::int32_t t = lrow[dx];
       St += t;
       Stt += t * t;
-      const std::uint8_t* rr = rrow + dx;
-      std::int32_t* a = acc.data();
-      for (int c = 0; c < nc; ++c) a[c] += static_cast<std::int32_t>(rr[c]) * t;
+      const auto tf = static_cast<float>(t);
+      const float* rr = rfp + dx;
+      float* a = acc.data();
+      for (int c = 0; c < nc; ++c) a[c] += rr[c] * tf;
     }
   }
   const double var_t = static_cast<double>(np * Stt - St * St);
   if (!(var_t > 0.5)) return out;
   // Window sums of R and R^2 from prefix sums of the column sums, then every candidate's
   // ZNCC in one loop without dependencies between candidates (vectorised).
-  thread_local std::vector<std::int64_t> p1, p2;
+  // (Prefix sums in double: exact integers.)
+  thread_local std::vector<double> p1, p2;
   p1.resize(static_cast<std::size_t>(span) + 1);
   p2.resize(static_cast<std::size_t>(span) + 1);
   p1[0] = p2[0] = 0;
   for (int x = 0; x < span; ++x) {
-    p1[static_cast<std::size_t>(x) + 1] = p1[static_cast<std::size_t>(x)] + col1[static_cast<std::size_t>(x)];
-    p2[static_cast<std::size_t>(x) + 1] = p2[static_cast<std::size_t>(x)] + col2[static_cast<std::size_t>(x)];
+    p1[static_cast<std::size_t>(x) + 1] = p1[static_cast<std::size_t>(x)] + static_cast<double>(col1[static_cast<std::size_t>(x)]);
+    p2[static_cast<std::size_t>(x) + 1] = p2[static_cast<std::size_t>(x)] + static_cast<double>(col2[static_cast<std::size_t>(x)]);
   }
+  const auto Std = static_cast<double>(St);
   for (int c = 0; c < nc; ++c) {
     const std::size_t k = static_cast<std::size_t>(c);
-    const std::int64_t S = p1[k + static_cast<std::size_t>(n)] - p1[k];
-    const std::int64_t SS = p2[k + static_cast<std::size_t>(n)] - p2[k];
-    const double var_r = static_cast<double>(np * SS - S * S);
-    const double num = static_cast<double>(np * static_cast<std::int64_t>(acc[k]) - S * St);
+    const double S = p1[k + static_cast<std::size_t>(n)] - p1[k];
+    const double SS = p2[k + static_cast<std::size_t>(n)] - p2[k];
+    const double var_r = np * SS - S * S;
+    const double num = np * static_cast<double>(acc[k]) - S * Std;
     ncc[k] = var_r > 0.5 ? num / std::sqrt(var_r * var_t) : -2.0;
   }
   int best = 0;
@@ -220,35 +258,46 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   // the central-difference gradient), and the normal equations accumulated as plain sums.
   double a = 1, b = 0;
   bool converged = false;
-  double rv[64], lv[64];  // stereo_window + 2 <= 33 (StereoDownOptions::Check)
+  // Rows interpolated in float, and the normal equations' sums kept per column of the window
+  // (lanes without a dependency between them: vectorised), then added up in double.
+  float rv[64], lv[64];  // stereo_window + 2 <= 33 (StereoDownOptions::Check)
+  float q[8][32];        // per column: s00, s01, s02, s11, s12, g0, g1, g2
   for (int it = 0; it < 8; ++it) {
     const double xr_s = xr0 + 0.5 * s, xl_s = u - 0.5 * s;
     const double fr = std::floor(xr_s), fl = std::floor(xl_s);
-    const double ar = xr_s - fr, al = xl_s - fl;
+    const auto ar = static_cast<float>(xr_s - fr), al = static_cast<float>(xl_s - fl);
+    const auto af = static_cast<float>(a), bf = static_cast<float>(b);
     const int ir = static_cast<int>(fr) - h - 1, il = static_cast<int>(fl) - h - 1;
-    double s00 = 0, s01 = 0, s02 = 0, s11 = 0, s12 = 0, g0 = 0, g1 = 0, g2 = 0;
+    for (auto& lane : q) std::fill(lane, lane + n, 0.0f);
     for (int dy = -h; dy <= h; ++dy) {
       const std::uint8_t* rr = R.row(v + dy) + ir;
       const std::uint8_t* lr = L.row(v + dy) + il;
       for (int k = 0; k < n + 2; ++k) {
-        rv[k] = rr[k] + ar * (rr[k + 1] - rr[k]);
-        lv[k] = lr[k] + al * (lr[k + 1] - lr[k]);
+        const auto r0 = static_cast<float>(rr[k]), r1 = static_cast<float>(rr[k + 1]);
+        const auto l0 = static_cast<float>(lr[k]), l1 = static_cast<float>(lr[k + 1]);
+        rv[k] = r0 + ar * (r1 - r0);
+        lv[k] = l0 + al * (l1 - l0);
       }
-      for (int k = 1; k <= n; ++k) {
-        const double gr = 0.5 * (rv[k + 1] - rv[k - 1]);
-        const double gl = 0.5 * (lv[k + 1] - lv[k - 1]);
-        const double e = rv[k] - a * lv[k] - b;
-        const double j0 = 0.5 * (gr + a * gl), j1 = -lv[k];
-        s00 += j0 * j0;
-        s01 += j0 * j1;
-        s02 -= j0;
-        s11 += j1 * j1;
-        s12 -= j1;
-        g0 += j0 * e;
-        g1 += j1 * e;
-        g2 -= e;
+      for (int k = 0; k < n; ++k) {
+        const float gr = 0.5f * (rv[k + 2] - rv[k]);
+        const float gl = 0.5f * (lv[k + 2] - lv[k]);
+        const float e = rv[k + 1] - af * lv[k + 1] - bf;
+        const float j0 = 0.5f * (gr + af * gl), j1 = -lv[k + 1];
+        q[0][k] += j0 * j0;
+        q[1][k] += j0 * j1;
+        q[2][k] -= j0;
+        q[3][k] += j1 * j1;
+        q[4][k] -= j1;
+        q[5][k] += j0 * e;
+        q[6][k] += j1 * e;
+        q[7][k] -= e;
       }
     }
+    double sum[8] = {};
+    for (int m = 0; m < 8; ++m)
+      for (int k = 0; k < n; ++k) sum[m] += static_cast<double>(q[m][k]);
+    const double s00 = sum[0], s01 = sum[1], s02 = sum[2], s11 = sum[3], s12 = sum[4], g0 = sum[5], g1 = sum[6],
+                 g2 = sum[7];
     Eigen::Matrix3d H;
     H << s00, s01, s02, s01, s11, s12, s02, s12, static_cast<double>(np);
     const Eigen::Vector3d delta = H.ldlt().solve(-Eigen::Vector3d(g0, g1, g2));
@@ -318,8 +367,12 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   const int margin = h + 4;  // the refinement's reads around the left window too
   const double off = g.cx - g.cx1;
   const double min_g2 = o.min_gradient * o.min_gradient;
-  if (!left_is_last_tracked || work_.image.size() != cv::Size(W, H))
-    bandStages(left, o.smooth_sigma, o.highpass_sigma, &work_.image, &work_.small);
+  if (work_.kernel.empty() || work_.kernel_sigma != o.smooth_sigma) {
+    work_.kernel = blurKernel(o.smooth_sigma);
+    work_.kernel_sigma = o.smooth_sigma;
+  }
+  blurStage(left, work_.kernel, &work_.image);
+  if (!left_is_last_tracked || (o.highpass_sigma > 0 && work_.small.empty())) lowStage(left, o.highpass_sigma, &work_.small);
   bandPassed(work_.image, o.highpass_sigma > 0 ? work_.small : cv::Mat(), &work_.low, &work_.band);
   const cv::Mat& ls = work_.band;
   cv::Sobel(ls, work_.gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
@@ -389,6 +442,28 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   return size();
 }
 
+bool DirectKeyframe::disparityRange(const SE3d& T_C_K, const DirectGeometry& g, int w, int h, int min_points,
+                                    double* lo, double* hi) const {
+  const Eigen::Matrix3d R = T_C_K.rotation();
+  const Eigen::Vector3d t = T_C_K.translation();
+  double dlo = 1e300, dhi = -1e300;
+  int n = 0;
+  for (const Point& p : pts_) {
+    const Eigen::Vector3d P = R * p.P + t;
+    if (!(P.z() > 1e-6)) continue;
+    const double u = g.fx * P.x() / P.z() + g.cx, v = g.fy * P.y() / P.z() + g.cy;
+    if (!(u >= 0 && v >= 0 && u < w && v < h)) continue;
+    const double d = g.fx * g.baseline / P.z();
+    dlo = std::min(dlo, d);
+    dhi = std::max(dhi, d);
+    ++n;
+  }
+  if (n < min_points) return false;
+  *lo = dlo;
+  *hi = dhi;
+  return true;
+}
+
 std::vector<Eigen::Vector3d> DirectKeyframe::points() const {
   std::vector<Eigen::Vector3d> out;
   out.reserve(pts_.size());
@@ -401,12 +476,23 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
   using Vec8 = Eigen::Matrix<double, 8, 1>;
   using Mat8 = Eigen::Matrix<double, 8, 8>;
   DirectTrackResult res;
-  bandStages(current, o.smooth_sigma, o.highpass_sigma, &work_.image, &work_.small);
-  const cv::Mat& cur = work_.image;
+  // The blurred current image only at the pixels the points need (a few thousand, each
+  // computed once), its low-pass over the whole (reduced) image.
+  if (work_.kernel.empty() || work_.kernel_sigma != o.smooth_sigma) {
+    work_.kernel = blurKernel(o.smooth_sigma);
+    work_.kernel_sigma = o.smooth_sigma;
+  }
+  lowStage(current, o.highpass_sigma, &work_.small);
+  const float* gk = work_.kernel.data();
+  const int gn = static_cast<int>(work_.kernel.size());
+  // Each point's 2x2 blurred pixels of the current image, computed when the point first
+  // lands in that pixel cell (points rarely change cells between iterations).
+  work_.point_cell.assign(pts_.size(), -1);
+  work_.point_blur.resize(pts_.size());
   const bool high = o.highpass_sigma > 0;
   SE3d T = T_C_K_init;
   double a = 1.0, b = 0.0;
-  const int W = cur.cols, H = cur.rows;
+  const int W = current.width, H = current.height;
   std::vector<double>& r = work_.residual;
   std::vector<char>& in = work_.in_view;
   std::vector<double>& absr = work_.abs_residual;
@@ -425,7 +511,18 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
       if (!(Pc.z() > 1e-6)) continue;
       const double u = g_.fx * Pc.x() / Pc.z() + g_.cx, v = g_.fy * Pc.y() / Pc.z() + g_.cy;
       if (!(u >= 0.0 && v >= 0.0 && u < W - 1.0 && v < H - 1.0)) continue;
-      r[i] = bilinear(cur, u, v) - (high ? lowAt(work_.small, u, v) : 0.0) - a * pts_[i].intensity - b;
+      const int x0 = static_cast<int>(u), y0 = static_cast<int>(v);
+      const double ax = u - x0, ay = v - y0;
+      std::array<float, 4>& bq = work_.point_blur[i];
+      const int cell = y0 * W + x0;
+      if (work_.point_cell[i] != cell) {
+        work_.point_cell[i] = cell;
+        bq = {blurredPixel(current, gk, gn, x0, y0), blurredPixel(current, gk, gn, x0 + 1, y0),
+              blurredPixel(current, gk, gn, x0, y0 + 1), blurredPixel(current, gk, gn, x0 + 1, y0 + 1)};
+      }
+      const double b00 = bq[0], b10 = bq[1], b01 = bq[2], b11 = bq[3];
+      const double top = b00 + ax * (b10 - b00), bot = b01 + ax * (b11 - b01);
+      r[i] = top + ay * (bot - top) - (high ? lowAt(work_.small, u, v) : 0.0) - a * pts_[i].intensity - b;
       in[i] = 1;
       absr.push_back(std::abs(r[i]));
     }
@@ -434,8 +531,14 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
     const double sigma = std::max(0.5, 1.4826 * median(absr));
     const bool tukey = it >= 3;
     const double c = tukey ? o.tukey_sigma * sigma : 1.345 * sigma;
-    // Normal equations, the lower triangle as plain sums (unrolled by the compiler).
-    double Hl[8][8] = {}, gl[8] = {};
+    // Normal equations: the weighted Jacobian rows sqrt(w) J (N x 8) and residuals sqrt(w) e,
+    // then H = A^T A and g = A^T e in one matrix product each (vectorised, blocked).
+    Eigen::Matrix<double, Eigen::Dynamic, 8>& A = work_.A;
+    Eigen::VectorXd& we = work_.we;
+    if (A.rows() < static_cast<Eigen::Index>(pts_.size())) {
+      A.resize(static_cast<Eigen::Index>(pts_.size()), 8);
+      we.resize(static_cast<Eigen::Index>(pts_.size()));
+    }
     double wsum = 0, wr2 = 0;
     int inliers = 0;
     for (std::size_t i = 0; i < pts_.size(); ++i) {
@@ -449,23 +552,18 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
       } else {
         w = ae <= c ? 1.0 : c / ae;
       }
-      ++inliers;
+      const double sw = std::sqrt(w), swa = sw * a;
       const Eigen::Matrix<double, 6, 1>& Jp = pts_[i].J;
-      const double J[8] = {a * Jp(0), a * Jp(1), a * Jp(2), a * Jp(3), a * Jp(4), a * Jp(5), pts_[i].intensity, 1.0};
-      for (int k = 0; k < 8; ++k) {
-        const double wj = w * J[k];
-        gl[k] += wj * e;
-        for (int l = 0; l <= k; ++l) Hl[k][l] += wj * J[l];
-      }
+      for (int k = 0; k < 6; ++k) A(inliers, k) = swa * Jp(k);
+      A(inliers, 6) = sw * pts_[i].intensity;
+      A(inliers, 7) = sw;
+      we(inliers) = sw * e;
+      ++inliers;
       wsum += w;
       wr2 += w * e * e;
     }
-    Mat8 Hs;
-    Vec8 gs;
-    for (int k = 0; k < 8; ++k) {
-      gs(k) = gl[k];
-      for (int l = 0; l <= k; ++l) Hs(k, l) = Hs(l, k) = Hl[k][l];
-    }
+    const Mat8 Hs = A.topRows(inliers).transpose() * A.topRows(inliers);
+    const Vec8 gs = A.topRows(inliers).transpose() * we.head(inliers);
     res.inliers = inliers;
     res.rms_grey = wsum > 0 ? std::sqrt(wr2 / wsum) : 0.0;
     if (inliers < o.min_points) return res;

@@ -20,6 +20,8 @@
 #include <Eigen/Core>
 #include <Eigen/Cholesky>
 #include <opencv2/core.hpp>
+#include <array>
+#include <cstdint>
 #include <vector>
 
 #include "agrivo/core/image_view.h"
@@ -56,6 +58,11 @@ struct DirectOptions {
 /// Median (the upper one of an even count; 0 for none), shared by the stereo odometer.
 double median(std::vector<double> v);
 
+/// Pixel (x, y) of the 8-bit image blurred by the k-tap kernel g along rows, then columns
+/// (k odd, borders replicated), computed from the pixels around it alone: equal, to float
+/// rounding, to that pixel of cv::sepFilter2D(g, g, BORDER_REPLICATE). k <= 63.
+float blurredPixel(const ImageViewU8& img, const float* g, int k, int x, int y);
+
 struct DirectGeometry {
   double fx = 0, fy = 0, cx = 0, cy = 0;  ///< working left camera (px)
   double cx1 = 0;                         ///< right camera's principal point column (px)
@@ -80,13 +87,18 @@ class DirectKeyframe {
   /// Selects and triangulates the points of a rectified pair; disparities searched in
   /// [d_lo, d_hi] (px, without the principal-point offset). Returns the number of points.
   /// left_is_last_tracked: left is the image the last track() call aligned (with the same
-  /// options), whose filtered stages are reused instead of computed again.
+  /// options), whose low-pass is reused instead of computed again.
   /// T_C_K_prior (optional): the new left camera <- this object's current keyframe camera;
   /// the current points, moved by it, give the disparity prior (DirectOptions::prior_tile_px).
   int build(const ImageViewU8& left, const ImageViewU8& right, const DirectGeometry& g, double d_lo,
             double d_hi, const DirectOptions& o, bool left_is_last_tracked = false,
             const SE3d* T_C_K_prior = nullptr);
   int size() const { return static_cast<int>(pts_.size()); }
+  /// The range of the points' disparities (px, without the principal-point offset) as seen
+  /// from a camera T_C_K (<- the keyframe's) with this geometry, over the points that project
+  /// into a w x h image. False (lo, hi untouched) when fewer than min_points do.
+  bool disparityRange(const SE3d& T_C_K, const DirectGeometry& g, int w, int h, int min_points,
+                      double* lo, double* hi) const;
   void clear() { pts_.clear(); }
   /// Aligns the current left image, starting from T_C_K_init. (Not const: it reuses the
   /// object's work buffers, so one object serves one thread.)
@@ -105,9 +117,17 @@ class DirectKeyframe {
   // Work buffers of build() and track(), kept between frames so that none allocates them.
   struct Work {
     cv::Mat image, small;  ///< the band-pass's stages: the blurred image and the reduced low-pass
+    std::vector<float> kernel;      ///< the blur's Gaussian (of kernel_sigma)
+    double kernel_sigma = 0.0;
+    /// Per point: the pixel cell (y * width + x; -1: none yet) of the tracked image where
+    /// point_blur holds its 2x2 blurred pixels (blurredPixel).
+    std::vector<int> point_cell;
+    std::vector<std::array<float, 4>> point_blur;
     cv::Mat low, band;     ///< the low-pass enlarged, and the band-passed keyframe image
     cv::Mat gx, gy;             ///< the keyframe's Sobel gradients (grey / px)
     std::vector<double> residual, abs_residual;
+    Eigen::Matrix<double, Eigen::Dynamic, 8> A;  ///< the alignment's weighted Jacobian rows
+    Eigen::VectorXd we;                          ///< and weighted residuals
     std::vector<char> in_view;
     std::vector<float> prior_lo, prior_hi, tile_lo, tile_hi;  ///< disparity prior per tile (px)
     std::vector<float> mag2, colmax;  ///< a row of cells' squared gradients, their column maxima

@@ -426,8 +426,9 @@ struct StereoDownOdometer::Impl {
   /// the direct refinement's points. depth_trusted: the last depth (from a well tracked frame)
   /// may narrow the disparity search. lazy_windows (fast path): the windows are matched only
   /// when the fallback needs them (ensureWindows), the points' disparity range then taken from
-  /// the last windows matched; not when that range is stale (the last keyframe's points lie
-  /// more than 5 % from it in median disparity) or the points cannot be built without them.
+  /// the previous keyframe's points (disparity prior) or else from the last windows matched;
+  /// not when that range is stale (the last keyframe's points lie more than 5 % from it in
+  /// median disparity) or the points cannot be built without them.
   void makeKeyframe(const ImageViewU8& left, const ImageViewU8& right, bool depth_trusted,
                     bool lazy_windows = false) {
     // The previous keyframe's camera as seen from this one (for the points' disparity prior).
@@ -439,8 +440,14 @@ struct StereoDownOdometer::Impl {
     kf.T_W_K = T_W_V;
     kf.ext_heading = ext_heading;
     T_K_V = SE3d();
-    const bool lazy = lazy_windows && directOn() && window_range_hi > 0 &&
-                      std::abs(direct_median_disparity - window_mean_disparity) <= 0.05 * window_mean_disparity;
+    // The points' disparity range: from the previous keyframe's points when the prior is on,
+    // else from the last windows matched (not when they are stale).
+    double prior_lo = 0, prior_hi = 0;
+    const bool prior_range = prior && directOn() &&
+                             direct.disparityRange(T_C_Kprev, dgeom, width, height, dopt.min_points, &prior_lo, &prior_hi);
+    const bool lazy = lazy_windows && directOn() &&
+                      (prior_range || (window_range_hi > 0 && std::abs(direct_median_disparity - window_mean_disparity) <=
+                                                                  0.05 * window_mean_disparity));
     if (lazy) {
       kf.windows_pending = true;
       kf.pending_depth_trusted = depth_trusted;
@@ -449,7 +456,7 @@ struct StereoDownOdometer::Impl {
     } else {
       matchWindows(left, right, depth_trusted);
     }
-    buildDirect(left, right, prior ? &T_C_Kprev : nullptr);
+    buildDirect(left, right, prior ? &T_C_Kprev : nullptr, prior_range ? prior_lo : 0.0, prior_range ? prior_hi : 0.0);
     if (lazy && direct.size() == 0) ensureWindows();
   }
 
@@ -542,19 +549,26 @@ struct StereoDownOdometer::Impl {
   }
 
   /// The direct refinement's points of the keyframe (none when the refinement is off);
-  /// T_C_Kprev: this camera <- the previous keyframe's, for the disparity prior (optional).
-  void buildDirect(const ImageViewU8& left, const ImageViewU8& right, const SE3d* T_C_Kprev = nullptr) {
+  /// T_C_Kprev: this camera <- the previous keyframe's, for the disparity prior (optional);
+  /// range_hi > 0: the disparity range of the previous keyframe's points seen from here,
+  /// instead of the windows'.
+  void buildDirect(const ImageViewU8& left, const ImageViewU8& right, const SE3d* T_C_Kprev = nullptr,
+                   double range_lo = 0.0, double range_hi = 0.0) {
     direct_first_rms = 0.0;
     if (!directOn()) {
       direct.clear();
       return;
     }
     // (build() replaces the points; they are kept until then for the prior.)
-    // Points' disparities searched from 0.75 x the windows' smallest to 1.3 x their largest
-    // (plants above, holes below the windows' centres), within the height range.
+    // Points' disparities searched from 0.75 x the smallest to 1.3 x the largest of the
+    // previous keyframe's points or of the windows (plants above, holes below them), within
+    // the height range (and where the prior applies, near the points around each one).
     const double d_min = fx * baseline / opt.max_height_m, d_max = fx * baseline / opt.min_height_m;
     double lo = d_min, hi = d_max;
-    if (window_range_hi > 0) {
+    if (range_hi > 0) {
+      lo = std::max(d_min, 0.75 * range_lo);
+      hi = std::min(d_max, 1.3 * range_hi);
+    } else if (window_range_hi > 0) {
       lo = std::max(d_min, 0.75 * window_range_lo);
       hi = std::min(d_max, 1.3 * window_range_hi);
     }
