@@ -7,7 +7,8 @@
 //   build/bin/bench_stereo_down                    # pairs_per_s is the figure to read
 // The counters ms_fast, ms_fast_keyframe, ms_windows give the mean time of each kind of frame
 // (aligned on the fast path; the same and a new keyframe; windows matched), *_share their
-// fraction of the frames.
+// fraction of the frames; ms_frame0 and ms_frame1 the start-up, the first two frames of a
+// pass (the first keyframe; the first step, without a motion prediction).
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -68,6 +69,8 @@ void runOdometer(benchmark::State& state, const StereoDownOptions& options) {
   // frames, fallbacks, the windows-every-frame variant).
   double ms[3] = {0, 0, 0};
   int count[3] = {0, 0, 0};
+  double ms_start[2] = {0, 0};  // the first and second frame of each pass (start-up)
+  int count_start[2] = {0, 0};
   for (auto _ : state) {
     if (k == p.images.size()) {
       state.PauseTiming();
@@ -82,6 +85,10 @@ void runOdometer(benchmark::State& state, const StereoDownOptions& options) {
     const int c = fast ? (r.keyframe ? 1 : 0) : 2;
     ms[c] += r.time_ms;
     ++count[c];
+    if (k < 2) {
+      ms_start[k] += r.time_ms;
+      ++count_start[k];
+    }
     benchmark::DoNotOptimize(r.pose_W_V);
     ++k;
   }
@@ -94,6 +101,8 @@ void runOdometer(benchmark::State& state, const StereoDownOptions& options) {
     state.counters[names[c]] = count[c] > 0 ? ms[c] / count[c] : 0.0;
     state.counters[std::string(names[c]) + "_share"] = n > 0 ? count[c] / n : 0.0;
   }
+  for (int j = 0; j < 2; ++j)
+    state.counters[j == 0 ? "ms_frame0" : "ms_frame1"] = count_start[j] > 0 ? ms_start[j] / count_start[j] : 0.0;
 }
 
 void BM_StereoDownDefault(benchmark::State& state) {

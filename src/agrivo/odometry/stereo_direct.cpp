@@ -48,7 +48,7 @@ constexpr int kReduce = 4;  // the low-pass is taken on the image reduced this m
 // - lowStage, small (when highpass > 0): its low-pass of highpass px, taken on the image
 //   reduced 4x (area average, then a Gaussian of highpass / 4): the same low-pass to within a
 //   fraction of a grey level at a tenth of the cost. The band-passed image is blurred minus
-//   small enlarged bilinearly (lowAt, or bandPassed for the whole image).
+//   small enlarged bilinearly (lowAt, at the points alone).
 // The buffers are kept by the caller, so that no frame allocates them again.
 // The Gaussian of the blur (DirectOptions::smooth_sigma; the single tap 1 for none).
 std::vector<float> blurKernel(double sigma) {
@@ -102,17 +102,6 @@ void lowStage(const ImageViewU8& img, double highpass, cv::Mat* small) {
     const double s = std::sqrt(std::max(highpass * highpass / (kReduce * kReduce) - 0.25, 0.25));
     cv::GaussianBlur(*small, *small, cv::Size(0, 0), s, s, cv::BORDER_REPLICATE);
   }
-}
-
-// The whole band-passed image: blurred minus small enlarged (or blurred alone when small is
-// empty: no high-pass).
-void bandPassed(const cv::Mat& blurred, const cv::Mat& small, cv::Mat* low, cv::Mat* band) {
-  if (small.empty()) {
-    blurred.copyTo(*band);
-    return;
-  }
-  cv::resize(small, *low, blurred.size(), 0, 0, cv::INTER_LINEAR);
-  cv::subtract(blurred, *low, *band);
 }
 
 // Bilinear interpolation in a float image from the cell at (x0, y0), at offsets (ax, ay) in
@@ -219,6 +208,9 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
     p1[static_cast<std::size_t>(x) + 1] = p1[static_cast<std::size_t>(x)] + static_cast<double>(col1[static_cast<std::size_t>(x)]);
     p2[static_cast<std::size_t>(x) + 1] = p2[static_cast<std::size_t>(x)] + static_cast<double>(col2[static_cast<std::size_t>(x)]);
   }
+  // Each candidate's key ncc |ncc| var_t = num |num| / var_r: the ZNCC's order without a
+  // square root per candidate (-4 var_t, i.e. ZNCC -2, where R has no variance); the ZNCC
+  // itself only for the peak and its neighbours.
   const auto Std = static_cast<double>(St);
   for (int c = 0; c < nc; ++c) {
     const std::size_t k = static_cast<std::size_t>(c);
@@ -226,26 +218,28 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
     const double SS = p2[k + static_cast<std::size_t>(n)] - p2[k];
     const double var_r = np * SS - S * S;
     const double num = np * static_cast<double>(acc[k]) - S * Std;
-    ncc[k] = var_r > 0.5 ? num / std::sqrt(var_r * var_t) : -2.0;
+    ncc[k] = var_r > 0.5 ? num * std::abs(num) / var_r : -4.0 * var_t;
   }
+  const auto toNcc = [var_t](double key) { return std::copysign(std::sqrt(std::abs(key) / var_t), key); };
   int best = 0;
   for (int c = 1; c < nc; ++c)
     if (ncc[static_cast<std::size_t>(c)] > ncc[static_cast<std::size_t>(best)]) best = c;
-  const double pv = ncc[static_cast<std::size_t>(best)];
+  const double pv = toNcc(ncc[static_cast<std::size_t>(best)]);
   if (best == 0 || best == nc - 1) {
     out.at_edge = true;
     return out;
   }
   if (pv < o.min_stereo_ncc) return out;
-  // Uniqueness: the best other local maximum well below.
+  // Uniqueness: the best other local maximum well below (ZNCC pv - margin, as a key).
+  const double lim = pv - o.min_peak_margin, lim_key = lim * std::abs(lim) * var_t;
   for (int c = 1; c + 1 < nc; ++c) {
     if (std::abs(c - best) <= 1) continue;
     const double x = ncc[static_cast<std::size_t>(c)];
-    if (x >= ncc[static_cast<std::size_t>(c - 1)] && x >= ncc[static_cast<std::size_t>(c + 1)] &&
-        x > pv - o.min_peak_margin)
+    if (x >= ncc[static_cast<std::size_t>(c - 1)] && x >= ncc[static_cast<std::size_t>(c + 1)] && x > lim_key)
       return out;
   }
-  const double ym = ncc[static_cast<std::size_t>(best - 1)], y0 = pv, yp = ncc[static_cast<std::size_t>(best + 1)];
+  const double ym = toNcc(ncc[static_cast<std::size_t>(best - 1)]), y0 = pv,
+               yp = toNcc(ncc[static_cast<std::size_t>(best + 1)]);
   const double den = ym - 2 * y0 + yp;
   double s = den < 0 ? 0.5 * (ym - yp) / den : 0.0;
   s = std::clamp(s, -0.5, 0.5);
@@ -373,28 +367,37 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   }
   blurStage(left, work_.kernel, &work_.image);
   if (!left_is_last_tracked || (o.highpass_sigma > 0 && work_.small.empty())) lowStage(left, o.highpass_sigma, &work_.small);
-  bandPassed(work_.image, o.highpass_sigma > 0 ? work_.small : cv::Mat(), &work_.low, &work_.band);
-  const cv::Mat& ls = work_.band;
-  cv::Sobel(ls, work_.gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
-  cv::Sobel(ls, work_.gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
+  const cv::Mat& B = work_.image;
+  const bool high = o.highpass_sigma > 0;
+  // The band-passed keyframe image at a pixel: blurred minus the low-pass (lowAt).
+  const auto band = [&](int x, int y) {
+    return static_cast<double>(B.at<float>(y, x)) - (high ? lowAt(work_.small, x, y) : 0.0);
+  };
   const int cell = o.cell_px;
-  // Each cell's strongest gradient: the squared magnitudes of a row of cells and their
-  // column-wise maxima (both vectorised), the cell's maximum from those, and only where it is
-  // strong enough the first pixel (in raster order) that holds it.
+  // Each cell's strongest gradient (3x3 Sobel of the blurred image; the low-pass's slow ramps
+  // hardly change it): the squared magnitudes of a row of cells and their column-wise maxima
+  // (vectorised, straight from the blurred rows), the cell's maximum from those, and only
+  // where it is strong enough the first pixel (in raster order) that holds it.
   const auto cw = static_cast<std::size_t>(W);
-  work_.mag2.resize(static_cast<std::size_t>(cell) * cw);
-  work_.colmax.resize(cw);
+  work_.mag2.assign(static_cast<std::size_t>(cell) * cw, 0.0f);
+  work_.colmax.assign(cw, 0.0f);
+  const int u_lo = margin, u_hi = W - margin;  // margin >= 1: the Sobel's reads stay inside
   for (int y0 = margin; y0 + cell <= H - margin; y0 += cell) {
     float* cm = work_.colmax.data();
     for (int r = 0; r < cell; ++r) {
-      const float* gxr = work_.gx.ptr<float>(y0 + r);
-      const float* gyr = work_.gy.ptr<float>(y0 + r);
+      const float* p0 = B.ptr<float>(y0 + r - 1);
+      const float* p1 = B.ptr<float>(y0 + r);
+      const float* p2 = B.ptr<float>(y0 + r + 1);
       float* m2 = work_.mag2.data() + static_cast<std::size_t>(r) * cw;
-      for (int u = 0; u < W; ++u) m2[u] = gxr[u] * gxr[u] + gyr[u] * gyr[u];
+      for (int u = u_lo; u < u_hi; ++u) {
+        const float gx = 0.125f * ((p0[u + 1] - p0[u - 1]) + 2.0f * (p1[u + 1] - p1[u - 1]) + (p2[u + 1] - p2[u - 1]));
+        const float gy = 0.125f * ((p2[u - 1] - p0[u - 1]) + 2.0f * (p2[u] - p0[u]) + (p2[u + 1] - p0[u + 1]));
+        m2[u] = gx * gx + gy * gy;
+      }
       if (r == 0)
-        for (int u = 0; u < W; ++u) cm[u] = m2[u];
+        for (int u = u_lo; u < u_hi; ++u) cm[u] = m2[u];
       else
-        for (int u = 0; u < W; ++u) cm[u] = cm[u] < m2[u] ? m2[u] : cm[u];
+        for (int u = u_lo; u < u_hi; ++u) cm[u] = cm[u] < m2[u] ? m2[u] : cm[u];
     }
     for (int x0 = margin; x0 + cell <= W - margin; x0 += cell) {
       float best = cm[x0];
@@ -410,8 +413,6 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
             break;
           }
       }
-      const double bgx = static_cast<double>(work_.gx.at<float>(bv, bu));
-      const double bgy = static_cast<double>(work_.gy.at<float>(bv, bu));
       StereoPoint sp;
       const std::size_t k =
           have_prior ? static_cast<std::size_t>((bv / tile) * tw + bu / tile) : std::size_t{0};
@@ -427,7 +428,13 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
       const double Z = g.fx * g.baseline / sp.d;
       Point p;
       p.P = Eigen::Vector3d(Z * (bu - g.cx) / g.fx, Z * (bv - g.cy) / g.fy, Z);
-      p.intensity = ls.at<float>(bv, bu);
+      // Its band-passed value and 3x3 Sobel gradient (grey / px).
+      double nb[3][3];
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) nb[dy + 1][dx + 1] = band(bu + dx, bv + dy);
+      p.intensity = nb[1][1];
+      const double bgx = 0.125 * ((nb[0][2] - nb[0][0]) + 2.0 * (nb[1][2] - nb[1][0]) + (nb[2][2] - nb[2][0]));
+      const double bgy = 0.125 * ((nb[2][0] - nb[0][0]) + 2.0 * (nb[2][1] - nb[0][1]) + (nb[2][2] - nb[0][2]));
       // d pi / d P and d P / d xi = [I, -[P]x] (exp(xi) P ~ P + rho + phi x P).
       const double X = p.P.x(), Y = p.P.y(), iz = 1.0 / Z;
       Eigen::Matrix<double, 2, 3> Jp;

@@ -123,8 +123,6 @@ class DirectKeyframe {
     /// point_blur holds its 2x2 blurred pixels (blurredPixel).
     std::vector<int> point_cell;
     std::vector<std::array<float, 4>> point_blur;
-    cv::Mat low, band;     ///< the low-pass enlarged, and the band-passed keyframe image
-    cv::Mat gx, gy;             ///< the keyframe's Sobel gradients (grey / px)
     std::vector<double> residual, abs_residual;
     Eigen::Matrix<double, Eigen::Dynamic, 8> A;  ///< the alignment's weighted Jacobian rows
     Eigen::VectorXd we;                          ///< and weighted residuals

@@ -830,18 +830,22 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
   const std::size_t nw = kf.windows.size();
   std::vector<NccSurface> surf(nw);
   std::vector<IntPeak> peaks(nw);
-  std::vector<char> found(nw, 0), visible(nw, 0);
+  std::vector<char> found(nw, 0), visible(nw, 0), surf_ok(nw, 0);
   std::vector<Eigen::Vector2d> uv_preds(nw), expected_uvs(nw);
   std::vector<double> depth_preds(nw);
-  auto search = [&](std::size_t wi, int r, const GateOptions& g) {
-    const int cx0 = static_cast<int>(std::lround(uv_preds[wi].x())) - half;
-    const int cy0 = static_cast<int>(std::lround(uv_preds[wi].y())) - half;
-    NccSurface& s = surf[wi];
-    if (!stereo_detail::nccSurface(kf.windows[wi].tpl, left, cx0 - r, cy0 - r, 2 * r + 1, 2 * r + 1, &s))
-      return false;
+  // The peak of window wi's surface (already computed) under gate g.
+  auto pick = [&](std::size_t wi, const GateOptions& g) {
+    if (!surf_ok[wi]) return false;
+    const NccSurface& s = surf[wi];
     const Eigen::Vector2d e(expected_uvs[wi].x() - half - s.x0, expected_uvs[wi].y() - half - s.y0);
     peaks[wi] = stereo_detail::selectPeak(s, e, g);
     return peaks[wi].valid;
+  };
+  auto search = [&](std::size_t wi, int r, const GateOptions& g) {
+    const int cx0 = static_cast<int>(std::lround(uv_preds[wi].x())) - half;
+    const int cy0 = static_cast<int>(std::lround(uv_preds[wi].y())) - half;
+    surf_ok[wi] = stereo_detail::nccSurface(kf.windows[wi].tpl, left, cx0 - r, cy0 - r, 2 * r + 1, 2 * r + 1, &surf[wi]);
+    return pick(wi, g);
   };
   // Without a prediction, the coarse search (if enabled) gives one shift for all windows.
   const std::optional<Eigen::Vector2d> coarse_shift =
@@ -882,10 +886,11 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     if (sx.size() >= 2) {
       const Eigen::Vector2d consensus(median(sx), median(sy));
       const GateOptions strong{std::max(opt.gate_range, 0.2), std::max(opt.gate_distance_weight, 0.05)};
+      // (The same search areas as above: their surfaces are picked again, not recomputed.)
       for (std::size_t wi = 0; wi < nw; ++wi) {
         if (!visible[wi]) continue;
         expected_uvs[wi] = kf.windows[wi].uv + consensus;
-        found[wi] = search(wi, radius, strong);
+        found[wi] = pick(wi, strong);
       }
     }
   }
