@@ -65,6 +65,8 @@ nlohmann::json toJson(const EvalArgs& a, const LoadedTrajectory& gt, const Loade
   j["path_length_m"] = {{"ground_truth", r.gt_path_length_m}, {"estimate", r.est_path_length_m}};
   j["endpoint"] = {{"position_error_m", r.endpoint.position_error_m},
                    {"position_error_percent", r.endpoint.position_error_percent},
+                   {"planar_error_m", r.endpoint.planar_error_m},
+                   {"planar_error_percent", r.endpoint.planar_error_percent},
                    {"heading_error_deg", r.endpoint.heading_error_deg},
                    {"rotation_error_deg", r.endpoint.rotation_error_deg}};
   j["ate"] = {{"translation_m", statsJson(r.ape.translation)},
@@ -113,10 +115,10 @@ void printTable(const EvalArgs& a, const LoadedTrajectory& gt, const LoadedTraje
   fmt::print("\npath length   {:.3f} m ground truth, {:.3f} m estimate\n\n", r.gt_path_length_m,
              r.est_path_length_m);
   fmt::print(
-      "end point     {:.4f} m  ({:.3f} % of the path)  heading {:+.3f} deg  rotation "
-      "{:.3f} deg\n\n",
-      r.endpoint.position_error_m, r.endpoint.position_error_percent, r.endpoint.heading_error_deg,
-      r.endpoint.rotation_error_deg);
+      "end point     {:.4f} m  ({:.3f} % of the path; in the plane {:.4f} m, {:.3f} %)  heading "
+      "{:+.3f} deg  rotation {:.3f} deg\n\n",
+      r.endpoint.position_error_m, r.endpoint.position_error_percent, r.endpoint.planar_error_m,
+      r.endpoint.planar_error_percent, r.endpoint.heading_error_deg, r.endpoint.rotation_error_deg);
   fmt::print("  {:<22} {:>10} {:>10} {:>10} {:>10}\n", "", "rmse", "mean", "median", "max");
   printStatsRow("ATE translation", r.ape.translation, "m");
   printStatsRow("ATE rotation", r.ape.rotation_deg, "deg");

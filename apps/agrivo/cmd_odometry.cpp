@@ -309,10 +309,10 @@ int run(const OdometryArgs& a) {
       const EvaluationResult ev = evaluateTrajectories(gt.trajectory, {}, estimate, {});
       if (ev.ok)
         std::cerr << fmt::format(
-            "against the ground truth ({}): end-point error {:.4f} m = {:.3f} % of {:.3f} m, "
-            "heading error {:.3f} deg\n",
-            info.ground_truth_path.filename().string(), ev.endpoint.position_error_m,
-            ev.endpoint.position_error_percent, ev.endpoint.gt_path_length_m,
+            "against the ground truth ({}): end-point error {:.4f} m = {:.3f} % of {:.3f} m "
+            "in the plane ({:.4f} m with the height), heading error {:.3f} deg\n",
+            info.ground_truth_path.filename().string(), ev.endpoint.planar_error_m,
+            ev.endpoint.planar_error_percent, ev.endpoint.gt_path_length_m, ev.endpoint.position_error_m,
             ev.endpoint.heading_error_deg);
       else
         std::cerr << "agrivo: warning: ground truth not evaluated: " << ev.failure << "\n";

@@ -82,6 +82,18 @@ TEST(Endpoint, HeadingAndPositionDrift) {
   EXPECT_NEAR(e.rotation_error_deg, 2.0, 1e-9);
   EXPECT_NEAR(e.gt_path_length_m, gt.pathLength(), 1e-12);
   EXPECT_NEAR(e.position_error_percent, 100.0 * 0.3 / gt.pathLength(), 1e-9);
+  EXPECT_NEAR(e.planar_error_m, 0.3, 1e-9);  // the offset is horizontal
+}
+
+TEST(Endpoint, PlanarErrorLeavesOutTheHeight) {
+  const Trajectory gt = test::makeDrive(201, 0.5, 0.02, 10.0);
+  Trajectory est = gt;
+  // The final pose 0.04 m too high and 0.03 m off sideways (in its own frame, yaw only).
+  est.poses.back().T_w_b = est.poses.back().T_w_b * SE3d::fromYaw(0.0, Eigen::Vector3d(0, 0.03, 0.04));
+  const EndpointResult e = computeEndpointError(gt, est);
+  EXPECT_NEAR(e.position_error_m, 0.05, 1e-9);
+  EXPECT_NEAR(e.planar_error_m, 0.03, 1e-9);
+  EXPECT_NEAR(e.planar_error_percent, 100.0 * 0.03 / gt.pathLength(), 1e-9);
 }
 
 TEST(Evaluate, AlignNoneComparesMotionFromTheFirstPose) {

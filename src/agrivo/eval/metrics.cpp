@@ -133,9 +133,11 @@ EndpointResult computeEndpointError(const Trajectory& gt, const Trajectory& est)
   const SE3d P = est.poses.front().T_w_b.inverse() * est.poses.back().T_w_b;
   EndpointResult r;
   r.position_error_m = (P.translation() - Q.translation()).norm();
+  r.planar_error_m = (P.translation() - Q.translation()).head<2>().norm();
   r.gt_path_length_m = gt.pathLength();
   r.position_error_percent =
       r.gt_path_length_m > 0.0 ? 100.0 * r.position_error_m / r.gt_path_length_m : 0.0;
+  r.planar_error_percent = r.gt_path_length_m > 0.0 ? 100.0 * r.planar_error_m / r.gt_path_length_m : 0.0;
   r.heading_error_deg = rad2deg(normalizeAngle(P.yaw() - Q.yaw()));
   r.rotation_error_deg = rad2deg((Q.inverse() * P).rotationAngle());
   return r;

@@ -82,6 +82,10 @@ struct EndpointResult {
       0.0;                          ///< 100 * position_error_m / gt_path_length_m (0 if no path)
   double heading_error_deg = 0.0;   ///< yaw(P_0n) - yaw(Q_0n), wrapped to (-180, 180]
   double rotation_error_deg = 0.0;  ///< angle of Q_0n^-1 P_0n (all three axes)
+  /// |xy of t(P_0n) - t(Q_0n)|: the error in the first pose's ground plane (z up), without the
+  /// height, which a planar odometer does not claim.
+  double planar_error_m = 0.0;
+  double planar_error_percent = 0.0;  ///< 100 * planar_error_m / gt_path_length_m
 };
 
 /// End-point error of associated trajectories (same size, at least one pair). The heading is

@@ -197,16 +197,20 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   }
   const double var_t = static_cast<double>(np * Stt - St * St);
   if (!(var_t > 0.5)) return out;
-  // Window sums of R and R^2 from prefix sums of the column sums, then every candidate's
-  // ZNCC in one loop without dependencies between candidates (vectorised).
-  // (Prefix sums in double: exact integers.)
-  thread_local std::vector<double> p1, p2;
-  p1.resize(static_cast<std::size_t>(span) + 1);
-  p2.resize(static_cast<std::size_t>(span) + 1);
-  p1[0] = p2[0] = 0;
-  for (int x = 0; x < span; ++x) {
-    p1[static_cast<std::size_t>(x) + 1] = p1[static_cast<std::size_t>(x)] + static_cast<double>(col1[static_cast<std::size_t>(x)]);
-    p2[static_cast<std::size_t>(x) + 1] = p2[static_cast<std::size_t>(x)] + static_cast<double>(col2[static_cast<std::size_t>(x)]);
+  // Window sums of R and R^2: the column sums added over the window's width, for all
+  // candidates at once (vectorised; float sums exact as above).
+  thread_local std::vector<float> ws1, ws2;
+  ws1.assign(static_cast<std::size_t>(nc), 0.0f);
+  ws2.assign(static_cast<std::size_t>(nc), 0.0f);
+  for (int dx = 0; dx < n; ++dx) {
+    const float* a1 = col1.data() + dx;
+    const float* a2 = col2.data() + dx;
+    float* s1 = ws1.data();
+    float* s2 = ws2.data();
+    for (int c = 0; c < nc; ++c) {
+      s1[c] += a1[c];
+      s2[c] += a2[c];
+    }
   }
   // Each candidate's key ncc |ncc| var_t = num |num| / var_r: the ZNCC's order without a
   // square root per candidate (-4 var_t, i.e. ZNCC -2, where R has no variance); the ZNCC
@@ -214,8 +218,8 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   const auto Std = static_cast<double>(St);
   for (int c = 0; c < nc; ++c) {
     const std::size_t k = static_cast<std::size_t>(c);
-    const double S = p1[k + static_cast<std::size_t>(n)] - p1[k];
-    const double SS = p2[k + static_cast<std::size_t>(n)] - p2[k];
+    const auto S = static_cast<double>(ws1[k]);
+    const auto SS = static_cast<double>(ws2[k]);
     const double var_r = np * SS - S * S;
     const double num = np * static_cast<double>(acc[k]) - S * Std;
     ncc[k] = var_r > 0.5 ? num * std::abs(num) / var_r : -4.0 * var_t;
@@ -353,6 +357,26 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
             work_.prior_hi[k] = std::max(work_.prior_hi[k], work_.tile_hi[j]);
           }
       }
+    // The part of the view that is new (no point projects near it: the strip the camera has
+    // moved onto) takes the range of the tiles next to it, up to two tiles out, with twice
+    // the margin (prior_far).
+    work_.prior_far.assign(nt, 0);
+    for (int pass = 0; pass < 2; ++pass) {
+      work_.tile_lo = work_.prior_lo;
+      work_.tile_hi = work_.prior_hi;
+      for (int ty = 0; ty < th; ++ty)
+        for (int tx = 0; tx < tw; ++tx) {
+          const std::size_t k = static_cast<std::size_t>(ty * tw + tx);
+          if (work_.tile_hi[k] >= work_.tile_lo[k]) continue;
+          for (int ny = std::max(0, ty - 1); ny <= std::min(th - 1, ty + 1); ++ny)
+            for (int nx = std::max(0, tx - 1); nx <= std::min(tw - 1, tx + 1); ++nx) {
+              const std::size_t j = static_cast<std::size_t>(ny * tw + nx);
+              work_.prior_lo[k] = std::min(work_.prior_lo[k], work_.tile_lo[j]);
+              work_.prior_hi[k] = std::max(work_.prior_hi[k], work_.tile_hi[j]);
+            }
+          work_.prior_far[k] = 1;
+        }
+    }
   }
   const auto margin_px = static_cast<float>(o.prior_margin_px);
   pts_.clear();
@@ -417,8 +441,9 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
       const std::size_t k =
           have_prior ? static_cast<std::size_t>((bv / tile) * tw + bu / tile) : std::size_t{0};
       if (have_prior && work_.prior_hi[k] >= work_.prior_lo[k]) {
-        const double lo = std::max(d_lo, static_cast<double>(work_.prior_lo[k] - margin_px));
-        const double hi = std::min(d_hi, static_cast<double>(work_.prior_hi[k] + margin_px));
+        const float m = work_.prior_far[k] ? 2.0f * margin_px : margin_px;
+        const double lo = std::max(d_lo, static_cast<double>(work_.prior_lo[k] - m));
+        const double hi = std::min(d_hi, static_cast<double>(work_.prior_hi[k] + m));
         if (hi - lo >= 2.0) sp = matchPoint(left, right, bu, bv, off, lo, hi, o);
         if (hi - lo < 2.0 || (!sp.ok && sp.at_edge)) sp = matchPoint(left, right, bu, bv, off, d_lo, d_hi, o);
       } else {

@@ -49,8 +49,10 @@ struct DirectOptions {
   double highpass_sigma = 6.0;
   /// Disparity prior (build with a motion from the previous keyframe): a new point's
   /// disparity is searched within the range of the previous keyframe's points that project
-  /// into its tile of this side (px) or the 8 around it, widened by prior_margin_px; the whole
-  /// range where none do, or where the peak lies on the prior range's edge. 0: off.
+  /// into its tile of this side (px) or the 8 around it, widened by prior_margin_px; where
+  /// none do (the new part of the view), within the range of the nearest such tiles up to two
+  /// tiles out, widened twice as much; the whole range beyond, or where the peak lies on the
+  /// prior range's edge. 0: off.
   int prior_tile_px = 32;
   double prior_margin_px = 4.0;  ///< widening of a tile's prior range on each side (px)
 };
@@ -128,6 +130,7 @@ class DirectKeyframe {
     Eigen::VectorXd we;                          ///< and weighted residuals
     std::vector<char> in_view;
     std::vector<float> prior_lo, prior_hi, tile_lo, tile_hi;  ///< disparity prior per tile (px)
+    std::vector<char> prior_far;  ///< the tile's prior comes from tiles further out
     std::vector<float> mag2, colmax;  ///< a row of cells' squared gradients, their column maxima
   } work_;
 };
