@@ -317,6 +317,42 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
 
 }  // namespace
 
+// The disparity prior over the tiles, from the raw per-tile ranges in tile_lo, tile_hi: each
+// tile's range over it and its 8 neighbours (prior_lo, prior_hi); tiles with none take the
+// range of the tiles next to them, up to two tiles out (prior_far: twice the margin).
+void DirectKeyframe::spreadPrior(int tw, int th) {
+  const std::size_t nt = static_cast<std::size_t>(tw) * static_cast<std::size_t>(th);
+  work_.prior_lo.assign(nt, 1e30f);
+  work_.prior_hi.assign(nt, -1e30f);
+  for (int ty = 0; ty < th; ++ty)
+    for (int tx = 0; tx < tw; ++tx) {
+      const std::size_t k = static_cast<std::size_t>(ty * tw + tx);
+      for (int ny = std::max(0, ty - 1); ny <= std::min(th - 1, ty + 1); ++ny)
+        for (int nx = std::max(0, tx - 1); nx <= std::min(tw - 1, tx + 1); ++nx) {
+          const std::size_t j = static_cast<std::size_t>(ny * tw + nx);
+          work_.prior_lo[k] = std::min(work_.prior_lo[k], work_.tile_lo[j]);
+          work_.prior_hi[k] = std::max(work_.prior_hi[k], work_.tile_hi[j]);
+        }
+    }
+  work_.prior_far.assign(nt, 0);
+  for (int pass = 0; pass < 2; ++pass) {
+    work_.tile_lo = work_.prior_lo;
+    work_.tile_hi = work_.prior_hi;
+    for (int ty = 0; ty < th; ++ty)
+      for (int tx = 0; tx < tw; ++tx) {
+        const std::size_t k = static_cast<std::size_t>(ty * tw + tx);
+        if (work_.tile_hi[k] >= work_.tile_lo[k]) continue;
+        for (int ny = std::max(0, ty - 1); ny <= std::min(th - 1, ty + 1); ++ny)
+          for (int nx = std::max(0, tx - 1); nx <= std::min(tw - 1, tx + 1); ++nx) {
+            const std::size_t j = static_cast<std::size_t>(ny * tw + nx);
+            work_.prior_lo[k] = std::min(work_.prior_lo[k], work_.tile_lo[j]);
+            work_.prior_hi[k] = std::max(work_.prior_hi[k], work_.tile_hi[j]);
+          }
+        work_.prior_far[k] = 1;
+      }
+  }
+}
+
 int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, const DirectGeometry& g,
                           double d_lo, double d_hi, const DirectOptions& o, bool left_is_last_tracked,
                           const SE3d* T_C_K_prior) {
@@ -345,38 +381,7 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
       work_.tile_hi[k] = std::max(work_.tile_hi[k], d);
       have_prior = true;
     }
-    work_.prior_lo.assign(nt, 1e30f);
-    work_.prior_hi.assign(nt, -1e30f);
-    for (int ty = 0; ty < th; ++ty)
-      for (int tx = 0; tx < tw; ++tx) {
-        const std::size_t k = static_cast<std::size_t>(ty * tw + tx);
-        for (int ny = std::max(0, ty - 1); ny <= std::min(th - 1, ty + 1); ++ny)
-          for (int nx = std::max(0, tx - 1); nx <= std::min(tw - 1, tx + 1); ++nx) {
-            const std::size_t j = static_cast<std::size_t>(ny * tw + nx);
-            work_.prior_lo[k] = std::min(work_.prior_lo[k], work_.tile_lo[j]);
-            work_.prior_hi[k] = std::max(work_.prior_hi[k], work_.tile_hi[j]);
-          }
-      }
-    // The part of the view that is new (no point projects near it: the strip the camera has
-    // moved onto) takes the range of the tiles next to it, up to two tiles out, with twice
-    // the margin (prior_far).
-    work_.prior_far.assign(nt, 0);
-    for (int pass = 0; pass < 2; ++pass) {
-      work_.tile_lo = work_.prior_lo;
-      work_.tile_hi = work_.prior_hi;
-      for (int ty = 0; ty < th; ++ty)
-        for (int tx = 0; tx < tw; ++tx) {
-          const std::size_t k = static_cast<std::size_t>(ty * tw + tx);
-          if (work_.tile_hi[k] >= work_.tile_lo[k]) continue;
-          for (int ny = std::max(0, ty - 1); ny <= std::min(th - 1, ty + 1); ++ny)
-            for (int nx = std::max(0, tx - 1); nx <= std::min(tw - 1, tx + 1); ++nx) {
-              const std::size_t j = static_cast<std::size_t>(ny * tw + nx);
-              work_.prior_lo[k] = std::min(work_.prior_lo[k], work_.tile_lo[j]);
-              work_.prior_hi[k] = std::max(work_.prior_hi[k], work_.tile_hi[j]);
-            }
-          work_.prior_far[k] = 1;
-        }
-    }
+    if (have_prior) spreadPrior(tw, th);
   }
   const auto margin_px = static_cast<float>(o.prior_margin_px);
   pts_.clear();
@@ -404,6 +409,7 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   // where it is strong enough the first pixel (in raster order) that holds it.
   const auto cw = static_cast<std::size_t>(W);
   work_.mag2.assign(static_cast<std::size_t>(cell) * cw, 0.0f);
+  work_.candidates.clear();
   work_.colmax.assign(cw, 0.0f);
   const int u_lo = margin, u_hi = W - margin;  // margin >= 1: the Sobel's reads stay inside
   for (int y0 = margin; y0 + cell <= H - margin; y0 += cell) {
@@ -437,6 +443,31 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
             break;
           }
       }
+      work_.candidates.push_back({bu, bv, ((y0 - margin) / cell) % 4 == 0 && ((x0 - margin) / cell) % 4 == 0});
+    }
+  }
+  // Without a prior from the previous keyframe, one cell in 16 (every 4th in each direction)
+  // is matched over the whole range first and gives the others their prior.
+  const bool seed_pass = !have_prior && tile > 0;
+  for (int pass = seed_pass ? 0 : 1; pass < 2; ++pass) {
+    if (pass == 1 && seed_pass) {
+      const std::size_t nt = static_cast<std::size_t>(tw) * static_cast<std::size_t>(th);
+      work_.tile_lo.assign(nt, 1e30f);
+      work_.tile_hi.assign(nt, -1e30f);
+      for (const Point& p : pts_) {
+        const double u = g.fx * p.P.x() / p.P.z() + g.cx, v = g.fy * p.P.y() / p.P.z() + g.cy;
+        const std::size_t k = static_cast<std::size_t>(static_cast<int>(v) / tile) * static_cast<std::size_t>(tw) +
+                              static_cast<std::size_t>(static_cast<int>(u) / tile);
+        const auto d = static_cast<float>(g.fx * g.baseline / p.P.z());
+        work_.tile_lo[k] = std::min(work_.tile_lo[k], d);
+        work_.tile_hi[k] = std::max(work_.tile_hi[k], d);
+        have_prior = true;
+      }
+      if (have_prior) spreadPrior(tw, th);
+    }
+    for (const auto& cand : work_.candidates) {
+      if (seed_pass && cand.seed != (pass == 0)) continue;
+      const int bu = cand.u, bv = cand.v;
       StereoPoint sp;
       const std::size_t k =
           have_prior ? static_cast<std::size_t>((bv / tile) * tw + bu / tile) : std::size_t{0};
@@ -606,7 +637,7 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
     T = T * SE3d::exp(xi).inverse();
     a += delta(6);
     b += delta(7);
-    if (tukey && xi.head<3>().norm() < 1e-7 && xi.tail<3>().norm() < 1e-7) {  // converged
+    if (tukey && xi.head<3>().norm() < 1e-6 && xi.tail<3>().norm() < 1e-6) {  // converged
       ++it;
       break;
     }

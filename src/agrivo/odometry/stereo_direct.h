@@ -114,6 +114,7 @@ class DirectKeyframe {
     double intensity = 0;        ///< keyframe grey value at the pixel
     Eigen::Matrix<double, 6, 1> J;  ///< d I_K(pi(exp(xi) P)) / d xi at xi = 0
   };
+  void spreadPrior(int tw, int th);
   std::vector<Point> pts_;
   DirectGeometry g_;
   // Work buffers of build() and track(), kept between frames so that none allocates them.
@@ -132,6 +133,11 @@ class DirectKeyframe {
     std::vector<float> prior_lo, prior_hi, tile_lo, tile_hi;  ///< disparity prior per tile (px)
     std::vector<char> prior_far;  ///< the tile's prior comes from tiles further out
     std::vector<float> mag2, colmax;  ///< a row of cells' squared gradients, their column maxima
+    struct Candidate {
+      int u, v;   ///< the cell's strongest-gradient pixel
+      bool seed;  ///< one of the cells matched first when there is no prior
+    };
+    std::vector<Candidate> candidates;
   } work_;
 };
 
