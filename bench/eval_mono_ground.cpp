@@ -2,19 +2,7 @@
 // scenario in memory (the simulator's rig, noise and ground truth), runs the seed and the
 // default preset side by side on the same frames and prints the acceptance table:
 // end-point error as % of the path, heading error at the end, lost frames, time per frame.
-//
-//   build/bin/eval_mono_ground                      # all seven acceptance scenarios
-//   build/bin/eval_mono_ground mono-spin-180 --threads 2 --max-frames 200
-//   build/bin/eval_mono_ground --default-only --config my_options.yaml --verbose
-//   build/bin/eval_mono_ground mono-aisle-3m --cache /tmp/frames   # render once, then reuse
-//   build/bin/eval_mono_ground mono-straight-concrete-1.52m --seed 7   # another texture/noise draw
-//   build/bin/eval_mono_ground my_scenario.yaml       # a scenario file (docs/simulator.md)
-//
-// --seed N replaces the scenario's seed (texture, noise, path perturbations): the spread over
-// seeds shows how much of a figure is chance.
-// --cache DIR keeps each scenario's rendered frames in DIR/<scenario>[-s<seed>][-<max frames>].frames
-// (raw 8-bit images with their stamps and true poses) and reads them back on later runs instead
-// of rendering: for tuning only (a changed renderer needs a fresh cache).
+// Usage, options and the table's columns: kUsage below (printed by --help).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -30,6 +18,7 @@
 #include "agrivo/odometry/mono_ground.h"
 #include "agrivo/sim/scenario.h"
 #include "agrivo/sim/sequence_sim.h"
+#include "eval_cli.h"
 
 namespace {
 using namespace agrivo;
@@ -174,15 +163,8 @@ int main(int argc, char** argv) {
     else if (a == "--default-only") only_default = true;
     else if (a == "--cache" && i + 1 < argc) cache = argv[++i];
     else if (a == "--seed" && i + 1 < argc) seed = std::atoll(argv[++i]);
-    else if (a == "-h" || a == "--help") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    } else if (a.rfind("--", 0) == 0) {
-      std::fprintf(stderr, "%s: unknown option '%s' (see --help)\n", argv[0], a.c_str());
-      return 2;
-    } else {
-      names.push_back(a);
-    }
+    else if (const auto rc = agrivo::bench::helpOrUnknownOption(a, argv[0], kUsage)) return *rc;
+    else names.push_back(a);
   }
   if (names.empty())
     names = {"mono-straight-tape-3.05m",  "mono-straight-concrete-1.52m",

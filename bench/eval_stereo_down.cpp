@@ -1,17 +1,7 @@
 // Evaluation of the downward stereo odometer (issue 5) on the simulated seed-001 sequences:
 // renders each scenario once (SequenceSimulator::run, both cores) and feeds every frame to the
 // seed preset and the default preset, then prints the acceptance table.
-//
-//   build/bin/eval_stereo_down                       # all lathe tracks, dynamic, field
-//   build/bin/eval_stereo_down lathe-soil-flat ...   # some scenarios
-//   options: --threads N (render threads, default 2), --frames N (first N frames only),
-//            --mono (also the mono-downward mode on the left camera), --verbose (per frame),
-//            --default-only (not the seed preset),
-//            --options FILE (YAML overriding the default preset's options),
-//            --cache DIR (keep the rendered frames as PNG there and reuse them: development)
-//
-// Distance error: (|t_end| - |t_end_true|) / |t_end_true| of the planar end position (%);
-// end-point error: |t_end - t_end_true| / path length (%); heading error at the end (deg).
+// Usage, options and the table's columns: kUsage below (printed by --help).
 
 #include <Eigen/Core>
 #include <chrono>
@@ -32,6 +22,7 @@
 #include "agrivo/odometry/stereo_down.h"
 #include "agrivo/sim/scenario.h"
 #include "agrivo/sim/sequence_sim.h"
+#include "eval_cli.h"
 
 namespace {
 
@@ -126,15 +117,8 @@ int main(int argc, char** argv) {
     else if (a == "--default-only") default_only = true;
     else if (a == "--cache" && i + 1 < argc) cache = argv[++i];
     else if (a == "--options" && i + 1 < argc) options_file = argv[++i];
-    else if (a == "-h" || a == "--help") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    } else if (a.rfind("--", 0) == 0) {
-      std::fprintf(stderr, "%s: unknown option '%s' (see --help)\n", argv[0], a.c_str());
-      return 2;
-    } else {
-      names.push_back(a);
-    }
+    else if (const auto rc = agrivo::bench::helpOrUnknownOption(a, argv[0], kUsage)) return *rc;
+    else names.push_back(a);
   }
   if (names.empty()) {
     for (const auto& info : sim::scenarioNames())

@@ -124,13 +124,6 @@ inline double lowAt(const cv::Mat& small, double x, double y) {
   return bilinearCell(small, x0, y0, sx - x0, sy - y0);
 }
 
-// Linear interpolation along one row.
-inline double rowLinear(const std::uint8_t* row, double x) {
-  const int x0 = static_cast<int>(std::floor(x));
-  const double a = x - x0;
-  return row[x0] + a * (row[x0 + 1] - row[x0]);
-}
-
 struct StereoPoint {
   bool ok = false;
   bool at_edge = false;  // failed with the highest ZNCC on the first or last candidate
@@ -253,11 +246,11 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
   // smoothing of linear interpolation is the same on both sides and biases no disparity.
   // s is the same for every pixel of the window, so each row's interpolation has one phase on
   // each side: the rows are interpolated once per iteration (with one column of margin for
-  // the central-difference gradient), and the normal equations accumulated as plain sums.
+  // the central-difference gradient), in float, and the normal equations' sums kept per
+  // column of the window (lanes without a dependency between them: vectorised), then added
+  // up in double.
   double a = 1, b = 0;
   bool converged = false;
-  // Rows interpolated in float, and the normal equations' sums kept per column of the window
-  // (lanes without a dependency between them: vectorised), then added up in double.
   float rv[64], lv[64];  // stereo_window + 2 <= 33 (StereoDownOptions::Check)
   float q[8][32];        // per column: s00, s01, s02, s11, s12, g0, g1, g2
   for (int it = 0; it < 8; ++it) {
@@ -317,24 +310,56 @@ StereoPoint matchPoint(const ImageViewU8& L, const ImageViewU8& R, int u, int v,
 
 }  // namespace
 
-// The disparity prior over the tiles, from the raw per-tile ranges in tile_lo, tile_hi: each
-// tile's range over it and its 8 neighbours (prior_lo, prior_hi); tiles with none take the
-// range of the tiles next to them, up to two tiles out (prior_far: twice the margin).
-void DirectKeyframe::spreadPrior(int tw, int th) {
+const std::vector<float>& DirectKeyframe::kernel(double sigma) {
+  if (work_.kernel.empty() || work_.kernel_sigma != sigma) {
+    work_.kernel = blurKernel(sigma);
+    work_.kernel_sigma = sigma;
+  }
+  return work_.kernel;
+}
+
+template <class F>
+void DirectKeyframe::forEachProjected(const SE3d& T_C_K, const DirectGeometry& g, int w, int h, F&& f) const {
+  const Eigen::Matrix3d R = T_C_K.rotation();
+  const Eigen::Vector3d t = T_C_K.translation();
+  for (const Point& p : pts_) {
+    const Eigen::Vector3d P = R * p.P + t;
+    if (!(P.z() > 1e-6)) continue;
+    const double u = g.fx * P.x() / P.z() + g.cx, v = g.fy * P.y() / P.z() + g.cy;
+    if (!(u >= 0 && v >= 0 && u < w && v < h)) continue;
+    f(u, v, g.fx * g.baseline / P.z());
+  }
+}
+
+bool DirectKeyframe::priorFromPoints(const SE3d& T_C_K, const DirectGeometry& g, int w, int h, int tile) {
+  const int tw = (w + tile - 1) / tile, th = (h + tile - 1) / tile;
   const std::size_t nt = static_cast<std::size_t>(tw) * static_cast<std::size_t>(th);
+  work_.tile_lo.assign(nt, 1e30f);
+  work_.tile_hi.assign(nt, -1e30f);
+  bool any = false;
+  forEachProjected(T_C_K, g, w, h, [&](double u, double v, double d) {
+    const std::size_t k = static_cast<std::size_t>(static_cast<int>(v) / tile) * static_cast<std::size_t>(tw) +
+                          static_cast<std::size_t>(static_cast<int>(u) / tile);
+    work_.tile_lo[k] = std::min(work_.tile_lo[k], static_cast<float>(d));
+    work_.tile_hi[k] = std::max(work_.tile_hi[k], static_cast<float>(d));
+    any = true;
+  });
+  if (!any) return false;
+  // Over each tile and its 8 neighbours; then the tiles with none take the range of the tiles
+  // next to them, up to two tiles out (prior_far: twice the margin).
+  const auto spread = [&](std::size_t k, int tx, int ty) {
+    for (int ny = std::max(0, ty - 1); ny <= std::min(th - 1, ty + 1); ++ny)
+      for (int nx = std::max(0, tx - 1); nx <= std::min(tw - 1, tx + 1); ++nx) {
+        const std::size_t j = static_cast<std::size_t>(ny * tw + nx);
+        work_.prior_lo[k] = std::min(work_.prior_lo[k], work_.tile_lo[j]);
+        work_.prior_hi[k] = std::max(work_.prior_hi[k], work_.tile_hi[j]);
+      }
+  };
   work_.prior_lo.assign(nt, 1e30f);
   work_.prior_hi.assign(nt, -1e30f);
-  for (int ty = 0; ty < th; ++ty)
-    for (int tx = 0; tx < tw; ++tx) {
-      const std::size_t k = static_cast<std::size_t>(ty * tw + tx);
-      for (int ny = std::max(0, ty - 1); ny <= std::min(th - 1, ty + 1); ++ny)
-        for (int nx = std::max(0, tx - 1); nx <= std::min(tw - 1, tx + 1); ++nx) {
-          const std::size_t j = static_cast<std::size_t>(ny * tw + nx);
-          work_.prior_lo[k] = std::min(work_.prior_lo[k], work_.tile_lo[j]);
-          work_.prior_hi[k] = std::max(work_.prior_hi[k], work_.tile_hi[j]);
-        }
-    }
   work_.prior_far.assign(nt, 0);
+  for (int ty = 0; ty < th; ++ty)
+    for (int tx = 0; tx < tw; ++tx) spread(static_cast<std::size_t>(ty * tw + tx), tx, ty);
   for (int pass = 0; pass < 2; ++pass) {
     work_.tile_lo = work_.prior_lo;
     work_.tile_hi = work_.prior_hi;
@@ -342,47 +367,22 @@ void DirectKeyframe::spreadPrior(int tw, int th) {
       for (int tx = 0; tx < tw; ++tx) {
         const std::size_t k = static_cast<std::size_t>(ty * tw + tx);
         if (work_.tile_hi[k] >= work_.tile_lo[k]) continue;
-        for (int ny = std::max(0, ty - 1); ny <= std::min(th - 1, ty + 1); ++ny)
-          for (int nx = std::max(0, tx - 1); nx <= std::min(tw - 1, tx + 1); ++nx) {
-            const std::size_t j = static_cast<std::size_t>(ny * tw + nx);
-            work_.prior_lo[k] = std::min(work_.prior_lo[k], work_.tile_lo[j]);
-            work_.prior_hi[k] = std::max(work_.prior_hi[k], work_.tile_hi[j]);
-          }
+        spread(k, tx, ty);
         work_.prior_far[k] = 1;
       }
   }
+  return true;
 }
 
 int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, const DirectGeometry& g,
                           double d_lo, double d_hi, const DirectOptions& o, bool left_is_last_tracked,
                           const SE3d* T_C_K_prior) {
   const int W = left.width, H = left.height;
-  // The disparity prior: per tile, the range of the current points' disparities as seen from
-  // the new camera, then over each tile and its 8 neighbours (a leaf edge's two depths, and
-  // surface between the points, stay inside), widened by the margin.
+  // The disparity prior (priorFromPoints): per tile, the range of the current points'
+  // disparities as seen from the new camera, spread over each tile and its neighbours.
   const int tile = o.prior_tile_px;
-  const int tw = tile > 0 ? (W + tile - 1) / tile : 0, th = tile > 0 ? (H + tile - 1) / tile : 0;
-  bool have_prior = false;
-  if (T_C_K_prior && tile > 0 && !pts_.empty()) {
-    const std::size_t nt = static_cast<std::size_t>(tw) * static_cast<std::size_t>(th);
-    work_.tile_lo.assign(nt, 1e30f);
-    work_.tile_hi.assign(nt, -1e30f);
-    const Eigen::Matrix3d R = T_C_K_prior->rotation();
-    const Eigen::Vector3d t = T_C_K_prior->translation();
-    for (const Point& p : pts_) {
-      const Eigen::Vector3d P = R * p.P + t;
-      if (!(P.z() > 1e-6)) continue;
-      const double u = g.fx * P.x() / P.z() + g.cx, v = g.fy * P.y() / P.z() + g.cy;
-      if (!(u >= 0 && v >= 0 && u < W && v < H)) continue;
-      const std::size_t k = static_cast<std::size_t>(static_cast<int>(v) / tile) * static_cast<std::size_t>(tw) +
-                            static_cast<std::size_t>(static_cast<int>(u) / tile);
-      const auto d = static_cast<float>(g.fx * g.baseline / P.z());
-      work_.tile_lo[k] = std::min(work_.tile_lo[k], d);
-      work_.tile_hi[k] = std::max(work_.tile_hi[k], d);
-      have_prior = true;
-    }
-    if (have_prior) spreadPrior(tw, th);
-  }
+  const int tw = tile > 0 ? (W + tile - 1) / tile : 0;
+  bool have_prior = T_C_K_prior && tile > 0 && priorFromPoints(*T_C_K_prior, g, W, H, tile);
   const auto margin_px = static_cast<float>(o.prior_margin_px);
   pts_.clear();
   g_ = g;
@@ -390,11 +390,7 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   const int margin = h + 4;  // the refinement's reads around the left window too
   const double off = g.cx - g.cx1;
   const double min_g2 = o.min_gradient * o.min_gradient;
-  if (work_.kernel.empty() || work_.kernel_sigma != o.smooth_sigma) {
-    work_.kernel = blurKernel(o.smooth_sigma);
-    work_.kernel_sigma = o.smooth_sigma;
-  }
-  blurStage(left, work_.kernel, &work_.image);
+  blurStage(left, kernel(o.smooth_sigma), &work_.image);
   if (!left_is_last_tracked || (o.highpass_sigma > 0 && work_.small.empty())) lowStage(left, o.highpass_sigma, &work_.small);
   const cv::Mat& B = work_.image;
   const bool high = o.highpass_sigma > 0;
@@ -450,21 +446,7 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
   // is matched over the whole range first and gives the others their prior.
   const bool seed_pass = !have_prior && tile > 0;
   for (int pass = seed_pass ? 0 : 1; pass < 2; ++pass) {
-    if (pass == 1 && seed_pass) {
-      const std::size_t nt = static_cast<std::size_t>(tw) * static_cast<std::size_t>(th);
-      work_.tile_lo.assign(nt, 1e30f);
-      work_.tile_hi.assign(nt, -1e30f);
-      for (const Point& p : pts_) {
-        const double u = g.fx * p.P.x() / p.P.z() + g.cx, v = g.fy * p.P.y() / p.P.z() + g.cy;
-        const std::size_t k = static_cast<std::size_t>(static_cast<int>(v) / tile) * static_cast<std::size_t>(tw) +
-                              static_cast<std::size_t>(static_cast<int>(u) / tile);
-        const auto d = static_cast<float>(g.fx * g.baseline / p.P.z());
-        work_.tile_lo[k] = std::min(work_.tile_lo[k], d);
-        work_.tile_hi[k] = std::max(work_.tile_hi[k], d);
-        have_prior = true;
-      }
-      if (have_prior) spreadPrior(tw, th);
-    }
+    if (pass == 1 && seed_pass) have_prior = priorFromPoints(SE3d(), g, W, H, tile);
     for (const auto& cand : work_.candidates) {
       if (seed_pass && cand.seed != (pass == 0)) continue;
       const int bu = cand.u, bv = cand.v;
@@ -507,20 +489,13 @@ int DirectKeyframe::build(const ImageViewU8& left, const ImageViewU8& right, con
 
 bool DirectKeyframe::disparityRange(const SE3d& T_C_K, const DirectGeometry& g, int w, int h, int min_points,
                                     double* lo, double* hi) const {
-  const Eigen::Matrix3d R = T_C_K.rotation();
-  const Eigen::Vector3d t = T_C_K.translation();
   double dlo = 1e300, dhi = -1e300;
   int n = 0;
-  for (const Point& p : pts_) {
-    const Eigen::Vector3d P = R * p.P + t;
-    if (!(P.z() > 1e-6)) continue;
-    const double u = g.fx * P.x() / P.z() + g.cx, v = g.fy * P.y() / P.z() + g.cy;
-    if (!(u >= 0 && v >= 0 && u < w && v < h)) continue;
-    const double d = g.fx * g.baseline / P.z();
+  forEachProjected(T_C_K, g, w, h, [&](double, double, double d) {
     dlo = std::min(dlo, d);
     dhi = std::max(dhi, d);
     ++n;
-  }
+  });
   if (n < min_points) return false;
   *lo = dlo;
   *hi = dhi;
@@ -541,13 +516,10 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
   DirectTrackResult res;
   // The blurred current image only at the pixels the points need (a few thousand, each
   // computed once), its low-pass over the whole (reduced) image.
-  if (work_.kernel.empty() || work_.kernel_sigma != o.smooth_sigma) {
-    work_.kernel = blurKernel(o.smooth_sigma);
-    work_.kernel_sigma = o.smooth_sigma;
-  }
   lowStage(current, o.highpass_sigma, &work_.small);
-  const float* gk = work_.kernel.data();
-  const int gn = static_cast<int>(work_.kernel.size());
+  const std::vector<float>& gkernel = kernel(o.smooth_sigma);
+  const float* gk = gkernel.data();
+  const int gn = static_cast<int>(gkernel.size());
   // Each point's 2x2 blurred pixels of the current image, computed when the point first
   // lands in that pixel cell (points rarely change cells between iterations).
   work_.point_cell.assign(pts_.size(), -1);

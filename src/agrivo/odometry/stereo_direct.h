@@ -114,7 +114,15 @@ class DirectKeyframe {
     double intensity = 0;        ///< keyframe grey value at the pixel
     Eigen::Matrix<double, 6, 1> J;  ///< d I_K(pi(exp(xi) P)) / d xi at xi = 0
   };
-  void spreadPrior(int tw, int th);
+  /// The blur's Gaussian for sigma (kept in work_).
+  const std::vector<float>& kernel(double sigma);
+  /// Calls f(u, v, d) for every point that projects inside a w x h image of camera T_C_K
+  /// (<- the keyframe's): pixel and disparity (without the principal-point offset).
+  template <class F>
+  void forEachProjected(const SE3d& T_C_K, const DirectGeometry& g, int w, int h, F&& f) const;
+  /// The disparity prior per tile of tile px (work_.prior_lo/hi/far) from the points seen
+  /// from T_C_K; false when none is in view.
+  bool priorFromPoints(const SE3d& T_C_K, const DirectGeometry& g, int w, int h, int tile);
   std::vector<Point> pts_;
   DirectGeometry g_;
   // Work buffers of build() and track(), kept between frames so that none allocates them.
