@@ -276,5 +276,38 @@ TEST(StereoDown, CoarseSearchRecoversLargeMotionInMonoMode) {
   EXPECT_GE(coarse.windows_used, 8);
 }
 
+// The coarse-to-fine initial search (initial_coarse_to_fine, default) against the
+// full-resolution search it replaces: first steps across the +-32 px search area, on a mono
+// camera straight down over a synthetic texture, give the same step (both refine the same
+// full-resolution peak).
+TEST(StereoDown, CoarseToFineInitialSearchAgreesWithTheFullSearch) {
+  cv::Mat noise(700, 800, CV_8UC1), tex;
+  cv::RNG rng(11);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(noise, tex, cv::Size(0, 0), 1.5);
+  cv::normalize(tex, tex, 0, 255, cv::NORM_MINMAX);
+  const double f = 600.0, h = 0.5;
+  const Camera cam = Camera::pinhole(640, 480, f, f, 319.5, 239.5);
+  const SE3d T_BS = cameraMountPose(0.0, 0.0, h, 90.0 * kDeg);
+  const cv::Mat a = tex(cv::Rect(80, 110, 640, 480)).clone();
+  for (const cv::Point shift : {cv::Point(0, 12), cv::Point(-9, 29), cv::Point(27, -5), cv::Point(-30, -30)}) {
+    const cv::Mat b = tex(cv::Rect(80 - shift.x, 110 - shift.y, 640, 480)).clone();
+    auto measure = [&](bool c2f) {
+      StereoDownOptions o;
+      o.initial_coarse_to_fine = c2f;
+      StereoDownOdometer odo(cam, T_BS, o);
+      odo.process(test::view(a), 0);
+      return odo.process(test::view(b), 100'000'000);
+    };
+    const StereoDownResult full = measure(false), c2f = measure(true);
+    const double expected = std::hypot(shift.x, shift.y) * h / f;
+    ASSERT_EQ(full.status, TrackingStatus::kTracking) << shift << ": " << full.message;
+    ASSERT_EQ(c2f.status, TrackingStatus::kTracking) << shift << ": " << c2f.message;
+    EXPECT_NEAR(c2f.step.translation().norm(), expected, 0.002 * expected) << shift;
+    EXPECT_LT((c2f.step.translation() - full.step.translation()).norm(), 0.01 * h / f) << shift;  // 0.01 px
+    EXPECT_EQ(c2f.windows_used, full.windows_used) << shift;
+  }
+}
+
 }  // namespace
 }  // namespace agrivo

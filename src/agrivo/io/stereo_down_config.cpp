@@ -52,6 +52,8 @@ const std::vector<Field>& fields() {
       field("initial_search_radius_px", &O::initial_search_radius_px),
       field("coarse_search_scale", &O::coarse_search_scale),
       field("coarse_window_size", &O::coarse_window_size),
+      field("initial_coarse_to_fine", &O::initial_coarse_to_fine),
+      field("initial_fine_radius_px", &O::initial_fine_radius_px),
       field("missing_frame_search_growth", &O::missing_frame_search_growth),
       field("missing_frame_ratio", &O::missing_frame_ratio),
       field("keyframes", &O::keyframes),

@@ -44,6 +44,7 @@ StereoDownOptions StereoDownOptions::seedPreset() {
   o.stereo_lr_check_px = 0.0;
   o.direct_refinement = false;
   o.direct_fast_path = false;
+  o.initial_coarse_to_fine = false;
   return o;
 }
 
@@ -66,6 +67,8 @@ bool StereoDownOptions::isValid(std::string* why) const {
     return fail("initial_search_radius_px must be in [1, 256]");
   if (coarse_search_scale < 1 || coarse_search_scale > 32)
     return fail("coarse_search_scale must be in [1, 32]");
+  if (initial_fine_radius_px < 2 || initial_fine_radius_px > 64)
+    return fail("initial_fine_radius_px must be in [2, 64]");
   if (coarse_window_size < 7 || coarse_window_size % 2 == 0 || coarse_window_size > 201)
     return fail("coarse_window_size must be odd and in [7, 201]");
   if (!(missing_frame_search_growth >= 0.0 && missing_frame_search_growth <= 10.0))
@@ -218,6 +221,7 @@ struct StereoDownOdometer::Impl {
     std::vector<KfWindow> windows;
     double ext_heading = 0.0;
     cv::Mat coarse;  ///< the working left image downsampled (coarse_search_scale > 1)
+    cv::Mat half;    ///< the working left image at half resolution (initial_coarse_to_fine)
     /// Windows not matched yet (a keyframe of the fast path, which does not use them): the
     /// working pair kept, so that they can be matched when the fallback needs them (the
     /// buffers stay allocated from keyframe to keyframe; valid only while pending).
@@ -478,6 +482,7 @@ struct StereoDownOdometer::Impl {
   /// The keyframe's windows (kf.windows) from its pair.
   void matchWindows(const ImageViewU8& left, const ImageViewU8& right, bool depth_trusted) {
     kf.windows.clear();
+    kf.half = coarseToFineOn() ? halfImage(left) : cv::Mat();
     const int n = opt.window_size, half = n / 2;
     std::vector<double> depths;
     // Columns whose window is also seen by the right camera: u - d >= half (with 15 % margin
@@ -582,6 +587,16 @@ struct StereoDownOdometer::Impl {
       direct_ground_z = median(z);
       direct_median_disparity = median(d);
     }
+  }
+
+  bool coarseToFineOn() const { return opt.predict_motion && opt.initial_coarse_to_fine; }
+
+  /// The image at half resolution (2x2 averages); pixel (i, j) covers full-resolution pixels
+  /// 2i..2i+1, 2j..2j+1, so full-resolution coordinate u is (u + 0.5) / 2 - 0.5 there.
+  static cv::Mat halfImage(const ImageViewU8& img) {
+    cv::Mat out;
+    cv::resize(viewMat(img), out, cv::Size(img.width / 2, img.height / 2), 0, 0, cv::INTER_AREA);
+    return out;
   }
 
   /// The image downsampled by coarse_search_scale (area average); empty when that is 1.
@@ -841,11 +856,56 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     peaks[wi] = stereo_detail::selectPeak(s, e, g);
     return peaks[wi].valid;
   };
-  auto search = [&](std::size_t wi, int r, const GateOptions& g) {
-    const int cx0 = static_cast<int>(std::lround(uv_preds[wi].x())) - half;
-    const int cy0 = static_cast<int>(std::lround(uv_preds[wi].y())) - half;
+  auto searchAt = [&](std::size_t wi, const Eigen::Vector2d& centre, int r, const GateOptions& g) {
+    const int cx0 = static_cast<int>(std::lround(centre.x())) - half;
+    const int cy0 = static_cast<int>(std::lround(centre.y())) - half;
     surf_ok[wi] = stereo_detail::nccSurface(kf.windows[wi].tpl, left, cx0 - r, cy0 - r, 2 * r + 1, 2 * r + 1, &surf[wi]);
     return pick(wi, g);
+  };
+  auto search = [&](std::size_t wi, int r, const GateOptions& g) { return searchAt(wi, uv_preds[wi], r, g); };
+  // Coarse-to-fine (no prediction): the windows' half-resolution surfaces over the search
+  // area (computed once; the consensus below picks on them again), each peak then searched
+  // at full resolution within +-initial_fine_radius_px.
+  const bool c2f = opt.predict_motion && !predicted && opt.initial_coarse_to_fine && !kf.half.empty() &&
+                   radius >= 2 * opt.initial_fine_radius_px;
+  const cv::Mat cur_half = c2f ? halfImage(left) : cv::Mat();
+  const ImageViewU8 cur_half_view = c2f ? matView(cur_half) : ImageViewU8();
+  std::vector<NccSurface> csurf(c2f ? nw : 0);
+  std::vector<int> ctpl_x(c2f ? nw : 0), ctpl_y(c2f ? nw : 0);
+  std::vector<char> csurf_ok(c2f ? nw : 0, 0);
+  const auto toHalf = [](double u) { return (u + 0.5) * 0.5 - 0.5; };
+  // The coarse surface of window wi over +-r (full-resolution px) around its prediction.
+  auto coarseSurface = [&](std::size_t wi, int r) {
+    const int nc = (n / 2) | 1, hc = nc / 2, rc = (r + 1) / 2;
+    const KfWindow& w = kf.windows[wi];
+    ctpl_x[wi] = static_cast<int>(std::lround(toHalf(w.uv.x()))) - hc;
+    ctpl_y[wi] = static_cast<int>(std::lround(toHalf(w.uv.y()))) - hc;
+    Template t;
+    if (!stereo_detail::cutTemplate(matView(kf.half), ctpl_x[wi], ctpl_y[wi], nc, &t) ||
+        t.stddev < opt.min_texture_std)
+      return false;
+    const int px = static_cast<int>(std::lround(toHalf(uv_preds[wi].x()))) - hc;
+    const int py = static_cast<int>(std::lround(toHalf(uv_preds[wi].y()))) - hc;
+    return stereo_detail::nccSurface(t, cur_half_view, px - rc, py - rc, 2 * rc + 1, 2 * rc + 1, &csurf[wi]);
+  };
+  // The coarse peak under gate g (distances in full-resolution px), refined at full resolution;
+  // false when the coarse surface has no peak (then the caller searches at full resolution).
+  auto pickCoarseToFine = [&](std::size_t wi, const GateOptions& g, bool* done) {
+    *done = false;
+    const NccSurface& cs = csurf[wi];
+    const int hc = ((n / 2) | 1) / 2;
+    const Eigen::Vector2d e(toHalf(expected_uvs[wi].x()) - hc - cs.x0, toHalf(expected_uvs[wi].y()) - hc - cs.y0);
+    const IntPeak cp = stereo_detail::selectPeak(cs, e, GateOptions{g.range, 2.0 * g.distance_weight});
+    if (!cp.valid || cp.value < opt.min_peak || cp.at_border) return false;
+    Eigen::Vector2d o;
+    Eigen::Matrix2d A;
+    double val;
+    if (!stereo_detail::paraboloidPeak(cs, cp.i, cp.j, &o, &A, &val)) o.setZero();
+    const Eigen::Vector2d shift(2.0 * (cs.x0 + cp.i + o.x() - ctpl_x[wi]), 2.0 * (cs.y0 + cp.j + o.y() - ctpl_y[wi]));
+    const bool ok = searchAt(wi, kf.windows[wi].uv + shift, opt.initial_fine_radius_px, g);
+    if (!ok || peaks[wi].at_border) return false;
+    *done = true;
+    return true;
   };
   // Without a prediction, the coarse search (if enabled) gives one shift for all windows.
   const std::optional<Eigen::Vector2d> coarse_shift =
@@ -865,7 +925,12 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     }
     visible[wi] = 1;
     expected_uvs[wi] = opt.predict_motion ? uv_preds[wi] : w.uv + last_shift;
-    found[wi] = search(wi, radius, gate);
+    bool done = false;
+    if (c2f) {
+      csurf_ok[wi] = coarseSurface(wi, radius);
+      if (csurf_ok[wi]) found[wi] = pickCoarseToFine(wi, gate, &done);
+    }
+    if (!done) found[wi] = search(wi, radius, gate);
     const bool clipped = surf[wi].w < 2 * radius + 1 || surf[wi].h < 2 * radius + 1;
     if (found[wi] && peaks[wi].at_border && predicted && !clipped) {
       // The motion may have left the predicted area: search as if nothing were known.
@@ -886,11 +951,20 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     if (sx.size() >= 2) {
       const Eigen::Vector2d consensus(median(sx), median(sy));
       const GateOptions strong{std::max(opt.gate_range, 0.2), std::max(opt.gate_distance_weight, 0.05)};
-      // (The same search areas as above: their surfaces are picked again, not recomputed.)
       for (std::size_t wi = 0; wi < nw; ++wi) {
         if (!visible[wi]) continue;
         expected_uvs[wi] = kf.windows[wi].uv + consensus;
-        found[wi] = pick(wi, strong);
+        if (!c2f) {
+          found[wi] = pick(wi, strong);  // the same search areas: their surfaces picked again
+          continue;
+        }
+        // Coarse-to-fine: at full resolution around the consensus (+-2 fine radii), else
+        // from the coarse surface again, else over the whole area.
+        found[wi] = searchAt(wi, expected_uvs[wi], 2 * opt.initial_fine_radius_px + 2, strong);
+        if (found[wi] && !peaks[wi].at_border) continue;
+        bool done = false;
+        if (csurf_ok[wi]) found[wi] = pickCoarseToFine(wi, strong, &done);
+        if (!done) found[wi] = search(wi, radius, strong);
       }
     }
   }

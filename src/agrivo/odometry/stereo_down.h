@@ -75,6 +75,15 @@ struct StereoDownOptions {
   /// Side of the windows of the coarse search, in pixels of the downsampled image (odd,
   /// >= 7; covers coarse_search_scale times as many full-resolution pixels).
   int coarse_window_size = 15;
+  /// Coarse-to-fine initial search (no prediction: first step, after a loss; needs
+  /// predict_motion): each window is first matched over its search area at half resolution
+  /// (2x2 averages of the keyframe and current images; the gate sees the same peaks, blurred),
+  /// then at full resolution within +-initial_fine_radius_px of that peak; a peak on that
+  /// border, or a window without texture at half resolution, is searched at full resolution
+  /// as without this. About 12x fewer NCC operations for the default +-32 px. Seed: false.
+  bool initial_coarse_to_fine = true;
+  /// Half-width of the full-resolution search around the half-resolution peak (px, >= 2).
+  int initial_fine_radius_px = 3;
   /// Enlarge the search by this factor per missing frame detected from the time stamps
   /// (radius x (1 + factor x missing)); the seed doubles it for one missing frame.
   double missing_frame_search_growth = 1.0;
