@@ -161,6 +161,21 @@ TEST(StereoDirect, BlurredPixelEqualsTheBlurredImage) {
   }
   const float one = 1.0f;  // the single tap 1: no blur
   EXPECT_EQ(blurredPixel(view, &one, 1, 7, 9), static_cast<float>(img.at<std::uint8_t>(9, 7)));
+  // The 2x2 block at once: the same four floats, bit for bit, inside and at the borders.
+  for (const double sigma : {1.0, 2.0}) {
+    const int k = 2 * static_cast<int>(std::ceil(2.5 * sigma)) + 1;
+    const cv::Mat g = cv::getGaussianKernel(k, sigma, CV_32F);
+    const float* gk = g.ptr<float>(0);
+    for (int v = 0; v + 1 < h; ++v)
+      for (int u = 0; u + 1 < w; ++u) {
+        std::array<float, 4> q;
+        blurredQuad(view, gk, k, u, v, &q);
+        ASSERT_EQ(q[0], blurredPixel(view, gk, k, u, v)) << u << " " << v;
+        ASSERT_EQ(q[1], blurredPixel(view, gk, k, u + 1, v)) << u << " " << v;
+        ASSERT_EQ(q[2], blurredPixel(view, gk, k, u, v + 1)) << u << " " << v;
+        ASSERT_EQ(q[3], blurredPixel(view, gk, k, u + 1, v + 1)) << u << " " << v;
+      }
+  }
 }
 
 }  // namespace

@@ -38,6 +38,36 @@ float blurredPixel(const ImageViewU8& img, const float* g, int k, int x, int y) 
   return out;
 }
 
+void blurredQuad(const ImageViewU8& img, const float* g, int k, int x, int y, std::array<float, 4>* out) {
+  const int r = k / 2;
+  if (!(x >= r && y >= r && x + 1 + r < img.width && y + 1 + r < img.height) || k > 31) {
+    *out = {blurredPixel(img, g, k, x, y), blurredPixel(img, g, k, x + 1, y), blurredPixel(img, g, k, x, y + 1),
+            blurredPixel(img, g, k, x + 1, y + 1)};
+    return;
+  }
+  // The k + 1 rows' horizontal sums at x and x + 1, each in blurredPixel's order, then the
+  // vertical sums of rows 0..k-1 (y) and 1..k (y + 1), also in its order: the same floats.
+  float h0[32], h1[32];
+  for (int j = 0; j <= k; ++j) {
+    const std::uint8_t* row = img.row(y - r + j) + (x - r);
+    float a = 0.0f, b = 0.0f;
+    for (int i = 0; i < k; ++i) {
+      a += g[i] * static_cast<float>(row[i]);
+      b += g[i] * static_cast<float>(row[i + 1]);
+    }
+    h0[j] = a;
+    h1[j] = b;
+  }
+  float o00 = 0.0f, o10 = 0.0f, o01 = 0.0f, o11 = 0.0f;
+  for (int j = 0; j < k; ++j) {
+    o00 += g[j] * h0[j];
+    o10 += g[j] * h1[j];
+    o01 += g[j] * h0[j + 1];
+    o11 += g[j] * h1[j + 1];
+  }
+  *out = {o00, o10, o01, o11};
+}
+
 namespace {
 
 constexpr int kReduce = 4;  // the low-pass is taken on the image reduced this many times
@@ -552,8 +582,7 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
       const int cell = y0 * W + x0;
       if (work_.point_cell[i] != cell) {
         work_.point_cell[i] = cell;
-        bq = {blurredPixel(current, gk, gn, x0, y0), blurredPixel(current, gk, gn, x0 + 1, y0),
-              blurredPixel(current, gk, gn, x0, y0 + 1), blurredPixel(current, gk, gn, x0 + 1, y0 + 1)};
+        blurredQuad(current, gk, gn, x0, y0, &bq);
       }
       const double b00 = bq[0], b10 = bq[1], b01 = bq[2], b11 = bq[3];
       const double top = b00 + ax * (b10 - b00), bot = b01 + ax * (b11 - b01);
@@ -563,7 +592,10 @@ DirectTrackResult DirectKeyframe::track(const ImageViewU8& current, const SE3d& 
     }
     res.points_in_view = static_cast<int>(absr.size());
     if (res.points_in_view < o.min_points) return res;
-    const double sigma = std::max(0.5, 1.4826 * median(absr));
+    // (absr is not needed after its median: ordered in place.)
+    const std::size_t mid = absr.size() / 2;
+    std::nth_element(absr.begin(), absr.begin() + static_cast<std::ptrdiff_t>(mid), absr.end());
+    const double sigma = std::max(0.5, 1.4826 * absr[mid]);
     const bool tukey = it >= 3;
     const double c = tukey ? o.tukey_sigma * sigma : 1.345 * sigma;
     // Normal equations: the weighted Jacobian rows sqrt(w) J (N x 8) and residuals sqrt(w) e,

@@ -64,6 +64,9 @@ double median(std::vector<double> v);
 /// (k odd, borders replicated), computed from the pixels around it alone: equal, to float
 /// rounding, to that pixel of cv::sepFilter2D(g, g, BORDER_REPLICATE). k <= 63.
 float blurredPixel(const ImageViewU8& img, const float* g, int k, int x, int y);
+/// The four blurredPixel values at (x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1) in that
+/// order, bit for bit, with the shared horizontal sums computed once.
+void blurredQuad(const ImageViewU8& img, const float* g, int k, int x, int y, std::array<float, 4>* out);
 
 struct DirectGeometry {
   double fx = 0, fy = 0, cx = 0, cy = 0;  ///< working left camera (px)
