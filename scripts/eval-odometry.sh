@@ -30,8 +30,10 @@ case "$WHAT" in
   *) echo "usage: $0 mono|stereo|all" >&2; exit 2 ;;
 esac
 
-printf '%-32s %-8s %6s %6s %10s %10s %9s %11s\n' scenario preset frames losses "end[%]" \
-  "end[mm]" "head[deg]" "odo[fps]"
+# end: the end-point error in the plane (what the odometers estimate: x, y, heading), as a
+# percentage of the path and in mm; end3d: with the height (the stereo odometer's 3D pose).
+printf '%-32s %-8s %6s %6s %10s %10s %11s %9s %11s\n' scenario preset frames losses "end[%]" \
+  "end[mm]" "end3d[mm]" "head[deg]" "odo[fps]"
 for s in "${SCENARIOS[@]}"; do
   seq="$DIR/$s"
   if [ ! -f "$seq/groundtruth.tum" ]; then
@@ -51,7 +53,8 @@ import json, sys
 j = json.load(open(sys.argv[1]))
 e = j["endpoint"]
 print(f"{sys.argv[2]:<32} {sys.argv[3]:<8} {sys.argv[4]:>6} {sys.argv[5]:>6} "
-      f"{e['position_error_percent']:>10.3f} {1000 * e['position_error_m']:>10.2f} "
+      f"{e['planar_error_percent']:>10.3f} {1000 * e['planar_error_m']:>10.2f} "
+      f"{1000 * e['position_error_m']:>11.2f} "
       f"{e['heading_error_deg']:>9.3f} {float(sys.argv[6]):>11.0f}")
 EOF
   done
