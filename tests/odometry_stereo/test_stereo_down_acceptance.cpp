@@ -63,5 +63,29 @@ TEST(StereoDownAcceptance, FieldDriveFirstMetreAndAHalf) {
   EXPECT_LE(runs[0].lost(), 2);
 }
 
+// The mono mode's yaw from the windows' directions alone (mono_depth_free_yaw, default):
+// over plants and up to ~100 mm of relief a fixed-height planar fit turns the windows'
+// different heights into yaw; the depth-free fit does not. 300 mm of the lathe's uneven weeds
+// track, which goes straight. Measured: +0.10 deg (depth-free) against -2.45 deg (planar fit).
+TEST(StereoDownAcceptance, MonoYawIsNotBiasedByRelief) {
+  sim::Scenario sc = sim::namedScenario("lathe-weeds-uneven");
+  sc.max_frames = 31;
+  const sim::SequenceSimulator simulator(sc);
+  const StereoRig rig = test::rigOf(simulator);
+  StereoDownOptions planar;
+  planar.mono_depth_free_yaw = false;
+  StereoDownOdometer free(rig.cam0, rig.T_B_S0), fixed(rig.cam0, rig.T_B_S0, planar);
+  test::MultiRunner r;
+  r.odometers = {&free, &fixed};
+  simulator.run(r, 2);
+  const auto& runs = r.runs;
+  ASSERT_EQ(runs.size(), 2u);
+  std::printf("heading error over %.3f m: depth-free %.3f deg, planar fit %.3f deg\n", runs[0].path_m,
+              runs[0].headingError() / kDeg, runs[1].headingError() / kDeg);
+  EXPECT_EQ(runs[0].lost(), 0);
+  EXPECT_LT(std::abs(runs[0].headingError()), 0.5 * kDeg);
+  EXPECT_LT(std::abs(runs[0].headingError()), std::abs(runs[1].headingError()));
+}
+
 }  // namespace
 }  // namespace agrivo

@@ -279,7 +279,13 @@ void runSugarBeets(SugarBeetsRun* out) {
   const std::string jai = readText(dir / "calibration" / "jai" / "jai_camera_rgb.yaml");
   const std::vector<double> K = yamlData(jai, "camera_matrix");
   ASSERT_EQ(K.size(), 9u);
-  const Camera cam = Camera::pinhole(1296, 966, K[0], K[4], K[2], K[5]);
+  Camera cam = Camera::pinhole(1296, 966, K[0], K[4], K[2], K[5]);
+  // A hypothetical radial distortion (the calibration lists none), for the heading test's
+  // comment: AGRIVO_SB_K1=-0.25.
+  if (const char* k1 = std::getenv("AGRIVO_SB_K1")) {
+    cam.model = DistortionModel::kRadTan;
+    cam.distortion = {std::atof(k1), 0.0, 0.0, 0.0, 0.0};
+  }
   std::vector<TimeNs> stamps;
   {
     std::ifstream in(seq / "camera" / "jai" / "timestamp" / "timestamps.txt");
@@ -344,7 +350,7 @@ void runSugarBeets(SugarBeetsRun* out) {
 }
 
 // Issue 5: the speed of every frame pair within 10 % of the RTK-GPS speed. Measured (height
-// 0.914 m from the Kinect plane): +7.99, +5.67, +6.84, +3.19, +4.36 % (mean 5.6 %).
+// 0.914 m from the Kinect plane): +8.24, +5.58, +7.11, +3.54, +3.64 % (mean 5.6 %).
 TEST(StereoDownSugarBeets, MonoSpeedWithinTenPercentOfRtk) {
   if (!haveSugarBeets()) GTEST_SKIP() << "no " << sugarBeetsDir();
   SugarBeetsRun run;
@@ -362,14 +368,15 @@ TEST(StereoDownSugarBeets, MonoSpeedWithinTenPercentOfRtk) {
 }
 
 // Issue 5: heading change under 0.5 deg per frame. NOT met, hence disabled (run it with
-// --gtest_also_run_disabled_tests). Measured: +0.485, +0.993, +0.770, +0.328, +0.584 deg
-// (wheel odometry: about +0.2 .. +0.5 deg per second, RTK course too noisy to tell). The
-// flow is not that of a plane at the calibrated attitude: the along-track shift falls from
-// ~649 px (image column 392) to ~615 px (column 1073), a 5.5 % scale gradient across the
-// image (relief or a camera roll of ~10 deg that the extrinsics do not show), which a planar
-// fit turns into yaw; with all windows in the fit (outlier_threshold_m 0.01) the heading is
-// -1.1 .. -2.2 deg per frame. The Kinect sees the soil only from base x ~0.3 m forward, not
-// under the JAI (x -0.12 .. 0.29 m), so the ground there cannot be measured from the data.
+// --gtest_also_run_disabled_tests). The RTK course and the wheel odometry turn +1.55 and +1.19
+// deg over the 5.7 s (0.2-0.3 deg per frame). Measured with the calibration as published:
+// +1.40, +0.84, +1.11, +0.73, +1.92 deg. The mono mode's yaw is depth-free
+// (mono_depth_free_yaw), so relief does not bias it; what remains is a rotation-like flow that
+// a radial lens distortion missing from the calibration (which lists none) explains: with
+// AGRIVO_SB_K1=-0.25 (the k1 that fits the windows' flow best, docs/odometry_stereo.md) the
+// headings are -0.04, -0.48, +0.22, +0.12, -0.13 deg, but the speed errors rise to +10.2 and
+// +11.8 % on two pairs (the calibration's focal length was fitted without distortion). A
+// calibration of the JAI with its distortion is not in the data set.
 TEST(StereoDownSugarBeets, DISABLED_MonoHeadingChangeUnderHalfDegreePerFrame) {
   if (!haveSugarBeets()) GTEST_SKIP() << "no " << sugarBeetsDir();
   SugarBeetsRun run;

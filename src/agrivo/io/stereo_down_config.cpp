@@ -74,6 +74,7 @@ const std::vector<Field>& fields() {
       field("estimate_heading", &O::estimate_heading),
       field("outlier_threshold_sigma", &O::outlier_threshold_sigma),
       field("outlier_threshold_m", &O::outlier_threshold_m),
+      field("mono_depth_free_yaw", &O::mono_depth_free_yaw),
       field("min_windows", &O::min_windows),
       field("direct_refinement", &O::direct_refinement),
       field("direct_fast_path", &O::direct_fast_path),

@@ -193,6 +193,116 @@ SE2d procrustes2(const std::vector<Eigen::Vector3d>& pk, const std::vector<Eigen
   return SE2d(t.x(), t.y(), th);
 }
 
+// Mono, yaw without heights: a planar step (yaw psi, translation t) moves a ground or plant
+// point seen along body ray r_K (keyframe) and r_V (now), both scaled to z = -1, so that
+// lambda (r_K - R(psi) r_V)_xy = (R(psi) - I) c_xy + t = u for its own unknown vertical
+// distance lambda (c: the camera centre). So every q_i = (r_K - R r_V)_xy is parallel to one
+// u: psi is the rotation that makes them so (the direction of u, for a psi, the weighted
+// principal direction of the q_i), whatever each point's height; |u| then takes the ground's
+// lambda (the camera height) on the median window. Robust: Huber on the perpendicular
+// residual (f * (q_i x u^), px), then points beyond max(3 px, 3 x the median) dropped.
+struct DepthFreeFit {
+  bool ok = false;
+  double psi = 0.0;
+  Eigen::Vector2d t = Eigen::Vector2d::Zero();
+  std::vector<int> inliers;
+};
+
+DepthFreeFit depthFreeYaw(const std::vector<Eigen::Vector3d>& rk, const std::vector<Eigen::Vector3d>& rv,
+                          const Eigen::Vector3d& c, double f, double psi0, int min_points) {
+  DepthFreeFit out;
+  const std::size_t n = rk.size();
+  if (static_cast<int>(n) < std::max(min_points, 3)) return out;
+  std::vector<double> w(n, 1.0);
+  std::vector<char> use(n, 1);
+  auto qOf = [&](std::size_t i, double psi) {
+    const double cs = std::cos(psi), sn = std::sin(psi);
+    const Eigen::Vector2d v(cs * rv[i].x() - sn * rv[i].y(), sn * rv[i].x() + cs * rv[i].y());
+    return Eigen::Vector2d(rk[i].head<2>() - v);
+  };
+  // Direction of u for psi (principal direction of the weighted q_i, signed as their mean).
+  auto dirOf = [&](double psi) {
+    Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d m = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!use[i]) continue;
+      const Eigen::Vector2d q = qOf(i, psi);
+      S += w[i] * q * q.transpose();
+      m += w[i] * q;
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(S);
+    Eigen::Vector2d d = es.eigenvectors().col(1);
+    if (d.dot(m) < 0) d = -d;
+    return d;
+  };
+  auto cost = [&](double psi) {
+    const Eigen::Vector2d d = dirOf(psi);
+    double cst = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!use[i]) continue;
+      const Eigen::Vector2d q = qOf(i, psi);
+      const double e = f * (q.x() * d.y() - q.y() * d.x());
+      cst += w[i] * e * e;
+    }
+    return cst;
+  };
+  // Golden-section search for psi within +-5 deg of psi0 (the cost is smooth and, for the
+  // motions a frame allows, has one minimum there).
+  auto minimise = [&](double lo, double hi) {
+    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+    double a = lo, b = hi, x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = cost(x1), f2 = cost(x2);
+    for (int it = 0; it < 60 && b - a > 1e-7; ++it) {
+      if (f1 < f2) {
+        b = x2;
+        x2 = x1;
+        f2 = f1;
+        x1 = b - g * (b - a);
+        f1 = cost(x1);
+      } else {
+        a = x1;
+        x1 = x2;
+        f1 = f2;
+        x2 = a + g * (b - a);
+        f2 = cost(x2);
+      }
+    }
+    return 0.5 * (a + b);
+  };
+  const double span = 5.0 * 3.14159265358979323846 / 180.0;
+  double psi = minimise(psi0 - span, psi0 + span);
+  for (int round = 0; round < 6; ++round) {
+    const Eigen::Vector2d d = dirOf(psi);
+    std::vector<double> e(n), ein;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector2d q = qOf(i, psi);
+      e[i] = std::abs(f * (q.x() * d.y() - q.y() * d.x()));
+      if (use[i]) ein.push_back(e[i]);
+    }
+    const double thr = std::max(3.0, 3.0 * median(ein));
+    const double k = std::max(1.0, 1.4826 * median(ein));
+    for (std::size_t i = 0; i < n; ++i) {
+      use[i] = e[i] <= thr;
+      w[i] = e[i] <= k ? 1.0 : k / e[i];
+    }
+    psi = minimise(psi - 0.5 * span, psi + 0.5 * span);
+  }
+  const Eigen::Vector2d d = dirOf(psi);
+  std::vector<double> len;
+  for (std::size_t i = 0; i < n; ++i)
+    if (use[i]) {
+      out.inliers.push_back(static_cast<int>(i));
+      len.push_back(c.z() * qOf(i, psi).dot(d));
+    }
+  if (static_cast<int>(out.inliers.size()) < min_points) return out;
+  const Eigen::Vector2d u = median(len) * d;
+  const double cs = std::cos(psi), sn = std::sin(psi);
+  const Eigen::Vector2d Rc(cs * c.x() - sn * c.y(), sn * c.x() + cs * c.y());
+  out.t = u - (Rc - c.head<2>());
+  out.psi = psi;
+  out.ok = true;
+  return out;
+}
+
 }  // namespace
 
 struct StereoDownOdometer::Impl {
@@ -1139,6 +1249,27 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     }
   }
   if (ok) T_fit = fit(in);
+  if (!is_stereo && opt.estimate_heading && opt.mono_depth_free_yaw && static_cast<int>(pk.size()) >= opt.min_windows) {
+    // Mono: the yaw from the windows' directions alone, whatever their heights (depthFreeYaw).
+    std::vector<Eigen::Vector3d> rk, rv;
+    std::vector<int> map;
+    for (std::size_t i = 0; i < pk.size(); ++i) {
+      const StereoDownWindow& w = res.windows[static_cast<std::size_t>(widx[i])];
+      const Eigen::Vector3d a = T_B_R0.rotation() * rayR0(w.uv_ref), b = T_B_R0.rotation() * rayR0(w.uv);
+      if (!(a.z() < -1e-6 && b.z() < -1e-6)) continue;
+      rk.push_back(a / -a.z());
+      rv.push_back(b / -b.z());
+      map.push_back(static_cast<int>(i));
+    }
+    const DepthFreeFit dfit = depthFreeYaw(rk, rv, T_B_R0.translation(), fx,
+                                           SE2d::fromSE3(T_K_Vpred).theta(), opt.min_windows);
+    if (dfit.ok) {
+      T_fit = SE2d(dfit.t.x(), dfit.t.y(), dfit.psi).toSE3();
+      in.clear();
+      for (int k : dfit.inliers) in.push_back(map[static_cast<std::size_t>(k)]);
+      ok = true;
+    }
+  }
   if (ok && directOn() && direct.size() > 0) {
     const SE3d T_C_K0 = T_R0_B * T_fit.inverse() * T_B_R0;
     const stereo_detail::DirectTrackResult d = direct.track(left, T_C_K0, dopt);

@@ -151,6 +151,11 @@ struct StereoDownOptions {
   /// min(this, max(4 x 1.48 MAD, this / 4)) are outliers (m). Stereo fit: the first inliers
   /// are the windows whose horizontal translation lies within this of the median one.
   double outlier_threshold_m = 0.002;
+  /// Mono mode: the yaw from the windows' directions alone (each window at its own unknown
+  /// height: plants and relief do not bias it), the translation's length from the fixed
+  /// height on the median window. false: a planar fit of the windows' ground points at the
+  /// fixed height (relief turns into yaw).
+  bool mono_depth_free_yaw = true;
   /// At least this many windows must enter the fit (>= 1; >= 2 with heading estimate; 4 lets
   /// the outlier test see one bad window among them). Seed: 1.
   int min_windows = 4;
