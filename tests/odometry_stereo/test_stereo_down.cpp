@@ -240,18 +240,29 @@ TEST(StereoDown, StandingStillReportsNoMotionAndMarkCounts) {
   EXPECT_EQ(def.sinceMark().distance(), 0.0);
 }
 
+// A synthetic soil-like texture: uniform noise blurred by sigma px, stretched to 0..255.
+cv::Mat blurredNoise(int rows, int cols, int seed, double sigma) {
+  cv::Mat noise(rows, cols, CV_8UC1), tex;
+  cv::RNG rng(static_cast<std::uint64_t>(seed));
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(noise, tex, cv::Size(0, 0), sigma);
+  cv::normalize(tex, tex, 0, 255, cv::NORM_MINMAX);
+  return tex;
+}
+
+// A 640x480 pinhole camera straight down at kDownH over the ground (mono-downward tests).
+constexpr double kDownF = 600.0, kDownH = 0.5;
+Camera downCamera() { return Camera::pinhole(640, 480, kDownF, kDownF, 319.5, 239.5); }
+SE3d downMount() { return cameraMountPose(0.0, 0.0, kDownH, 90.0 * kDeg); }
+
 // The coarse search (coarse_search_scale) on a mono camera straight down over a synthetic
 // soil-like texture: the second frame is moved by 62 % of the image height (38 % overlap),
 // far beyond initial_search_radius_px; the default loses it, the coarse search finds it.
 TEST(StereoDown, CoarseSearchRecoversLargeMotionInMonoMode) {
-  cv::Mat noise(1200, 640, CV_8UC1), tex;
-  cv::RNG rng(7);
-  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
-  cv::GaussianBlur(noise, tex, cv::Size(0, 0), 2.0);
-  cv::normalize(tex, tex, 0, 255, cv::NORM_MINMAX);
-  const double f = 600.0, h = 0.5;
-  const Camera cam = Camera::pinhole(640, 480, f, f, 319.5, 239.5);
-  const SE3d T_BS = cameraMountPose(0.0, 0.0, h, 90.0 * kDeg);
+  const cv::Mat tex = blurredNoise(1200, 640, 7, 2.0);
+  const double f = kDownF, h = kDownH;
+  const Camera cam = downCamera();
+  const SE3d T_BS = downMount();
   const int shift = 300;  // rows
   const cv::Mat a = tex(cv::Rect(0, 400, 640, 480)).clone();
   const cv::Mat b = tex(cv::Rect(0, 400 - shift, 640, 480)).clone();
@@ -281,14 +292,10 @@ TEST(StereoDown, CoarseSearchRecoversLargeMotionInMonoMode) {
 // camera straight down over a synthetic texture, give the same step (both refine the same
 // full-resolution peak).
 TEST(StereoDown, CoarseToFineInitialSearchAgreesWithTheFullSearch) {
-  cv::Mat noise(700, 800, CV_8UC1), tex;
-  cv::RNG rng(11);
-  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
-  cv::GaussianBlur(noise, tex, cv::Size(0, 0), 1.5);
-  cv::normalize(tex, tex, 0, 255, cv::NORM_MINMAX);
-  const double f = 600.0, h = 0.5;
-  const Camera cam = Camera::pinhole(640, 480, f, f, 319.5, 239.5);
-  const SE3d T_BS = cameraMountPose(0.0, 0.0, h, 90.0 * kDeg);
+  const cv::Mat tex = blurredNoise(700, 800, 11, 1.5);
+  const double f = kDownF, h = kDownH;
+  const Camera cam = downCamera();
+  const SE3d T_BS = downMount();
   const cv::Mat a = tex(cv::Rect(80, 110, 640, 480)).clone();
   for (const cv::Point shift : {cv::Point(0, 12), cv::Point(-9, 29), cv::Point(27, -5), cv::Point(-30, -30)}) {
     const cv::Mat b = tex(cv::Rect(80 - shift.x, 110 - shift.y, 640, 480)).clone();

@@ -215,35 +215,36 @@ DepthFreeFit depthFreeYaw(const std::vector<Eigen::Vector3d>& rk, const std::vec
   if (static_cast<int>(n) < std::max(min_points, 3)) return out;
   std::vector<double> w(n, 1.0);
   std::vector<char> use(n, 1);
-  auto qOf = [&](std::size_t i, double psi) {
+  std::vector<Eigen::Vector2d> q(n);
+  // q_i for psi (one sine and cosine for all windows).
+  auto setQ = [&](double psi) {
     const double cs = std::cos(psi), sn = std::sin(psi);
-    const Eigen::Vector2d v(cs * rv[i].x() - sn * rv[i].y(), sn * rv[i].x() + cs * rv[i].y());
-    return Eigen::Vector2d(rk[i].head<2>() - v);
+    for (std::size_t i = 0; i < n; ++i)
+      q[i] = rk[i].head<2>() - Eigen::Vector2d(cs * rv[i].x() - sn * rv[i].y(), sn * rv[i].x() + cs * rv[i].y());
   };
-  // Direction of u for psi (principal direction of the weighted q_i, signed as their mean).
-  auto dirOf = [&](double psi) {
+  // Direction of u for the current q (principal direction of the weighted q_i, signed as
+  // their mean).
+  auto direction = [&] {
     Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
     Eigen::Vector2d m = Eigen::Vector2d::Zero();
     for (std::size_t i = 0; i < n; ++i) {
       if (!use[i]) continue;
-      const Eigen::Vector2d q = qOf(i, psi);
-      S += w[i] * q * q.transpose();
-      m += w[i] * q;
+      S += w[i] * q[i] * q[i].transpose();
+      m += w[i] * q[i];
     }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(S);
     Eigen::Vector2d d = es.eigenvectors().col(1);
     if (d.dot(m) < 0) d = -d;
     return d;
   };
+  // Perpendicular residual of window i to direction d (px).
+  auto across = [&](std::size_t i, const Eigen::Vector2d& d) { return f * (q[i].x() * d.y() - q[i].y() * d.x()); };
   auto cost = [&](double psi) {
-    const Eigen::Vector2d d = dirOf(psi);
+    setQ(psi);
+    const Eigen::Vector2d d = direction();
     double cst = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!use[i]) continue;
-      const Eigen::Vector2d q = qOf(i, psi);
-      const double e = f * (q.x() * d.y() - q.y() * d.x());
-      cst += w[i] * e * e;
-    }
+    for (std::size_t i = 0; i < n; ++i)
+      if (use[i]) cst += w[i] * across(i, d) * across(i, d);
     return cst;
   };
   // Golden-section search for psi within +-5 deg of psi0 (the cost is smooth and, for the
@@ -270,12 +271,13 @@ DepthFreeFit depthFreeYaw(const std::vector<Eigen::Vector3d>& rk, const std::vec
   };
   const double span = 5.0 * 3.14159265358979323846 / 180.0;
   double psi = minimise(psi0 - span, psi0 + span);
+  std::vector<double> e(n), ein;
   for (int round = 0; round < 6; ++round) {
-    const Eigen::Vector2d d = dirOf(psi);
-    std::vector<double> e(n), ein;
+    setQ(psi);
+    const Eigen::Vector2d d = direction();
+    ein.clear();
     for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Vector2d q = qOf(i, psi);
-      e[i] = std::abs(f * (q.x() * d.y() - q.y() * d.x()));
+      e[i] = std::abs(across(i, d));
       if (use[i]) ein.push_back(e[i]);
     }
     const double thr = std::max(3.0, 3.0 * median(ein));
@@ -286,12 +288,13 @@ DepthFreeFit depthFreeYaw(const std::vector<Eigen::Vector3d>& rk, const std::vec
     }
     psi = minimise(psi - 0.5 * span, psi + 0.5 * span);
   }
-  const Eigen::Vector2d d = dirOf(psi);
+  setQ(psi);
+  const Eigen::Vector2d d = direction();
   std::vector<double> len;
   for (std::size_t i = 0; i < n; ++i)
     if (use[i]) {
       out.inliers.push_back(static_cast<int>(i));
-      len.push_back(c.z() * qOf(i, psi).dot(d));
+      len.push_back(c.z() * q[i].dot(d));
     }
   if (static_cast<int>(out.inliers.size()) < min_points) return out;
   const Eigen::Vector2d u = median(len) * d;
@@ -984,9 +987,10 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
   std::vector<int> ctpl_x(c2f ? nw : 0), ctpl_y(c2f ? nw : 0);
   std::vector<char> csurf_ok(c2f ? nw : 0, 0);
   const auto toHalf = [](double u) { return (u + 0.5) * 0.5 - 0.5; };
+  const int nc = (n / 2) | 1, hc = nc / 2;  // the half-resolution window (odd) and its half
   // The coarse surface of window wi over +-r (full-resolution px) around its prediction.
   auto coarseSurface = [&](std::size_t wi, int r) {
-    const int nc = (n / 2) | 1, hc = nc / 2, rc = (r + 1) / 2;
+    const int rc = (r + 1) / 2;
     const KfWindow& w = kf.windows[wi];
     ctpl_x[wi] = static_cast<int>(std::lround(toHalf(w.uv.x()))) - hc;
     ctpl_y[wi] = static_cast<int>(std::lround(toHalf(w.uv.y()))) - hc;
@@ -1003,7 +1007,6 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
   auto pickCoarseToFine = [&](std::size_t wi, const GateOptions& g, bool* done) {
     *done = false;
     const NccSurface& cs = csurf[wi];
-    const int hc = ((n / 2) | 1) / 2;
     const Eigen::Vector2d e(toHalf(expected_uvs[wi].x()) - hc - cs.x0, toHalf(expected_uvs[wi].y()) - hc - cs.y0);
     const IntPeak cp = stereo_detail::selectPeak(cs, e, GateOptions{g.range, 2.0 * g.distance_weight});
     if (!cp.valid || cp.value < opt.min_peak || cp.at_border) return false;
@@ -1198,7 +1201,31 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
     }
     return procrustes2(pk, pv, idx).toSE3();
   };
-  if (ok && opt.estimate_heading && in.size() >= 3) {
+  // Mono: the yaw from the windows' directions alone, whatever their heights (depthFreeYaw);
+  // the planar fit below only when that finds too few windows.
+  bool depth_free = false;
+  if (!is_stereo && opt.estimate_heading && opt.mono_depth_free_yaw && static_cast<int>(pk.size()) >= opt.min_windows) {
+    std::vector<Eigen::Vector3d> rk, rv;
+    std::vector<int> map;
+    for (std::size_t i = 0; i < pk.size(); ++i) {
+      const StereoDownWindow& w = res.windows[static_cast<std::size_t>(widx[i])];
+      const Eigen::Vector3d a = T_B_R0.rotation() * rayR0(w.uv_ref), b = T_B_R0.rotation() * rayR0(w.uv);
+      if (!(a.z() < -1e-6 && b.z() < -1e-6)) continue;
+      rk.push_back(a / -a.z());
+      rv.push_back(b / -b.z());
+      map.push_back(static_cast<int>(i));
+    }
+    const DepthFreeFit dfit = depthFreeYaw(rk, rv, T_B_R0.translation(), fx,
+                                           SE2d::fromSE3(T_K_Vpred).theta(), opt.min_windows);
+    if (dfit.ok) {
+      T_fit = SE2d(dfit.t.x(), dfit.t.y(), dfit.psi).toSE3();
+      in.clear();
+      for (int k : dfit.inliers) in.push_back(map[static_cast<std::size_t>(k)]);
+      ok = true;
+      depth_free = true;
+    }
+  }
+  if (ok && !depth_free && opt.estimate_heading && in.size() >= 3) {
     // Initial inliers: the windows whose horizontal translation p_K - R_pred p_V lies within
     // outlier_threshold_m of the median (robust to nearly half the windows being wrong).
     const Eigen::Matrix3d R = T_K_Vpred.rotation();
@@ -1215,7 +1242,7 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
         first.push_back(static_cast<int>(i));
     if (static_cast<int>(first.size()) >= opt.min_windows) in = first;
   }
-  if (ok) {
+  if (ok && !depth_free) {
     for (int iter = 0; iter < 4; ++iter) {
       T_fit = fit(in);
       // Residuals: stereo, normalised by each window's covariance (sigma_px units); planar,
@@ -1248,28 +1275,7 @@ StereoDownResult StereoDownOdometer::Impl::process(const ImageViewU8& left_in,
       in = next;
     }
   }
-  if (ok) T_fit = fit(in);
-  if (!is_stereo && opt.estimate_heading && opt.mono_depth_free_yaw && static_cast<int>(pk.size()) >= opt.min_windows) {
-    // Mono: the yaw from the windows' directions alone, whatever their heights (depthFreeYaw).
-    std::vector<Eigen::Vector3d> rk, rv;
-    std::vector<int> map;
-    for (std::size_t i = 0; i < pk.size(); ++i) {
-      const StereoDownWindow& w = res.windows[static_cast<std::size_t>(widx[i])];
-      const Eigen::Vector3d a = T_B_R0.rotation() * rayR0(w.uv_ref), b = T_B_R0.rotation() * rayR0(w.uv);
-      if (!(a.z() < -1e-6 && b.z() < -1e-6)) continue;
-      rk.push_back(a / -a.z());
-      rv.push_back(b / -b.z());
-      map.push_back(static_cast<int>(i));
-    }
-    const DepthFreeFit dfit = depthFreeYaw(rk, rv, T_B_R0.translation(), fx,
-                                           SE2d::fromSE3(T_K_Vpred).theta(), opt.min_windows);
-    if (dfit.ok) {
-      T_fit = SE2d(dfit.t.x(), dfit.t.y(), dfit.psi).toSE3();
-      in.clear();
-      for (int k : dfit.inliers) in.push_back(map[static_cast<std::size_t>(k)]);
-      ok = true;
-    }
-  }
+  if (ok && !depth_free) T_fit = fit(in);
   if (ok && directOn() && direct.size() > 0) {
     const SE3d T_C_K0 = T_R0_B * T_fit.inverse() * T_B_R0;
     const stereo_detail::DirectTrackResult d = direct.track(left, T_C_K0, dopt);
