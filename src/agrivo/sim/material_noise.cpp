@@ -82,6 +82,7 @@ void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
   std::vector<AxisWeights> wx(static_cast<std::size_t>(n));
   std::vector<AxisWeights> wy(static_cast<std::size_t>(n));
   std::vector<float> grid;
+  std::vector<double> rows, acc;
   for (int oct = 0; oct < params.octaves; ++oct, lx /= params.lacunarity, amp *= params.gain) {
     const double ly = lx * params.aspect;
     if (std::min(lx, ly) < kFbmDropRatio * req.texel_m) break;  // finer octaves only shrink
@@ -111,21 +112,33 @@ void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
             static_cast<float>(2.0 * hashToUnit(hash2(oseed, gx0 + a, gy0 + b)) - 1.0);
       }
     }
+    // The box-filtered value is separable: sum_q wy[q] * (sum_p wx[p] * g[q][p]). The inner
+    // sums, one per lattice row and texel column, are shared by all the tile's rows (the same
+    // operations in the same order as summing per texel, so the same values to the bit).
+    rows.resize(static_cast<std::size_t>(gny) * static_cast<std::size_t>(n));
+    for (std::int64_t b = 0; b < gny; ++b) {
+      const float* g = grid.data() + b * gnx;
+      double* h = rows.data() + b * n;
+      for (int i = 0; i < n; ++i) {
+        const AxisWeights& ax = wx[static_cast<std::size_t>(i)];
+        const float* gi = g + (ax.first - gx0);
+        double s = 0.0;
+        for (int p = 0; p < ax.count; ++p) s += ax.w[p] * static_cast<double>(gi[p]);
+        h[i] = s;
+      }
+    }
     const float famp = static_cast<float>(amp);
+    acc.resize(static_cast<std::size_t>(n));
     for (int j = 0; j < n; ++j) {
       const AxisWeights& ay = wy[static_cast<std::size_t>(j)];
       float* row = out + static_cast<std::ptrdiff_t>(j) * n;
-      for (int i = 0; i < n; ++i) {
-        const AxisWeights& ax = wx[static_cast<std::size_t>(i)];
-        double sum = 0.0;
-        for (int q = 0; q < ay.count; ++q) {
-          const float* g = grid.data() + (ay.first + q - gy0) * gnx + (ax.first - gx0);
-          double s = 0.0;
-          for (int p = 0; p < ax.count; ++p) s += ax.w[p] * static_cast<double>(g[p]);
-          sum += ay.w[q] * s;
-        }
-        row[i] += famp * static_cast<float>(sum);
+      std::fill(acc.begin(), acc.end(), 0.0);
+      for (int q = 0; q < ay.count; ++q) {
+        const double w = ay.w[q];
+        const double* h = rows.data() + (ay.first + q - gy0) * n;
+        for (int i = 0; i < n; ++i) acc[static_cast<std::size_t>(i)] += w * h[i];
       }
+      for (int i = 0; i < n; ++i) row[i] += famp * static_cast<float>(acc[static_cast<std::size_t>(i)]);
     }
   }
 }

@@ -470,6 +470,61 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
   }
 }
 
+// Flat ground, no boxes, no shadows: the image row v, each sub-sample a ray-plane
+// intersection and one trilinear albedo lookup. Kept apart from renderRows so that the
+// compiler keeps its few constants in registers (inside renderRows they spilled to the stack).
+void Renderer::renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v,
+                             Terrain::Sampler& sampler, float* dst) const {
+  const Scene& sc = *scene_;
+  const int ss = options_.supersampling;
+  const int nss = ss * ss;
+  const int W = camera_.width;
+  const double inv_n = 1.0 / nss;
+  const double sky = sc.light.sky, max_range = sc.max_range_m;
+  const double irr = sc.light.ambient + sc.light.sun * std::max(0.0, sc.light.to_sun_w.normalized().z());
+  const double dz0 = sc.ground->flatHeight() - o.z();
+  const double r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1), r12 = R(1, 2),
+               r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+  const double ox = o.x(), oy = o.y();
+  const std::size_t pix0 = static_cast<std::size_t>(v) * W;
+  const Eigen::Vector3f* rays = &rays_s_[pix0 * nss];
+  const float* angles = &pixel_angle_[pix0];
+  // Per pixel, first all sub-samples' ground points, then their lookups: the lookups'
+  // loads, independent of one another, then overlap.
+  constexpr int kMaxSub = 64;
+  double gx[kMaxSub], gy[kMaxSub];
+  for (int u = 0; u < W; ++u, rays += nss) {
+    double sum = 0.0;
+    int n = 0;
+    double t_first = 0.0, dz_first = -1.0;
+    for (int k = 0; k < nss; ++k) {
+      const double rx = rays[k].x(), ry = rays[k].y(), rz = rays[k].z();
+      if (std::isnan(rz)) continue;  // outside the lens model: black
+      const double dz = r20 * rx + r21 * ry + r22 * rz;
+      const double t = dz < -1e-12 ? dz0 / dz : -1.0;
+      if (!(t > 0.0 && t <= max_range)) {
+        sum += sky;
+        continue;
+      }
+      if (n == 0) {
+        t_first = t;
+        dz_first = dz;
+      }
+      gx[n] = ox + t * (r00 * rx + r01 * ry + r02 * rz);
+      gy[n] = oy + t * (r10 * rx + r11 * ry + r12 * rz);
+      ++n;
+    }
+    if (n > 0) {
+      // The sub-samples of a pixel share the mip levels of the first one that hits the
+      // ground (their footprints differ by well under 1 %).
+      const Terrain::Sampler::Lod lod =
+          sampler.lodFor(t_first * static_cast<double>(angles[u]) / std::sqrt(std::max(-dz_first, 1e-3)));
+      for (int k = 0; k < n; ++k) sum += static_cast<double>(sampler.albedo(gx[k], gy[k], lod)) * irr;
+    }
+    dst[u] = static_cast<float>(sum * inv_n);
+  }
+}
+
 void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out) const {
   const Scene& sc = *scene_;
   const Terrain& ground = *sc.ground;
@@ -527,7 +582,6 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
     }
     return vis;
   };
-  const double flat_irradiance = sc.light.ambient + sc.light.sun * std::max(0.0, to_sun.z());
 
   // Shades a ray's hit.
   auto shade = [&](const Eigen::Vector3d& d, const RayHit& hit, double pixel_angle) {
@@ -577,6 +631,10 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
 
   for (int v = row0; v < row1; ++v) {
     float* dst = out.ptr<float>(v);
+    if (flat && casters.empty()) {
+      renderFlatRow(R, o, v, sampler, dst);
+      continue;
+    }
     if (flat) {
       for (int u = 0; u < W; ++u) {
         const std::size_t pix = static_cast<std::size_t>(v) * W + u;
@@ -591,7 +649,6 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
           const Eigen::Vector3f& r = rays[k];
           if (std::isnan(r.z())) continue;  // outside the lens model: black
           const Eigen::Vector3d d = R * r.cast<double>();
-          // Fast path: flat ground, no boxes.
           if (d.z() >= -1e-12) {
             sum += sc.light.sky;
             continue;
@@ -608,10 +665,7 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
             have_lod = true;
           }
           const double a = sampler.albedo(px, py, lod);
-          const double irr = casters.empty() ? flat_irradiance
-                                             : sc.light.ambient + sc.light.sun * std::max(0.0, to_sun.z()) *
-                                                                      sunVisibility({px, py, h0});
-          sum += a * irr;
+          sum += a * (sc.light.ambient + sc.light.sun * std::max(0.0, to_sun.z()) * sunVisibility({px, py, h0}));
         }
         dst[u] = static_cast<float>(sum * inv_n);
       }
