@@ -85,11 +85,18 @@ void drawExact(const TileRequest& req, const ShapeSource& source, float* albedo,
   for (std::int64_t cj = cj0; cj <= cj1; ++cj) {
     for (std::int64_t ci = ci0; ci <= ci1; ++ci) source.generate(ci, cj, shapes);
   }
-  std::sort(shapes.begin(), shapes.end(), [](const Shape& p, const Shape& q) {
-    return p.key != q.key ? p.key < q.key : p.id < q.id;
-  });
+  // Each object's texel range in the tile; those outside it (most of the margin's) are
+  // dropped before the objects are put in their compositing order.
   const double diag = 0.70710678118654752 * t;  // the rotated texel square reaches this far
-  for (const Shape& s : shapes) {
+  struct Drawn {
+    double key;
+    std::uint64_t id;
+    int shape, i0, i1, j0, j1;
+  };
+  std::vector<Drawn> drawn;
+  drawn.reserve(shapes.size());
+  for (std::size_t k = 0; k < shapes.size(); ++k) {
+    const Shape& s = shapes[k];
     double ex, ey;
     if (s.rect) {
       ex = s.a + 0.5 * t;
@@ -102,6 +109,15 @@ void drawExact(const TileRequest& req, const ShapeSource& source, float* albedo,
     const int i1 = std::min(n - 1, static_cast<int>(std::ceil((s.cx + ex - req.x0) / t - 0.5)));
     const int j0 = std::max(0, static_cast<int>(std::floor((s.cy - ey - req.y0) / t - 0.5)));
     const int j1 = std::min(n - 1, static_cast<int>(std::ceil((s.cy + ey - req.y0) / t - 0.5)));
+    if (i0 > i1 || j0 > j1) continue;
+    drawn.push_back({s.key, s.id, static_cast<int>(k), i0, i1, j0, j1});
+  }
+  std::sort(drawn.begin(), drawn.end(), [](const Drawn& p, const Drawn& q) {
+    return p.key != q.key ? p.key < q.key : p.id < q.id;
+  });
+  for (const Drawn& dr : drawn) {
+    const Shape& s = shapes[static_cast<std::size_t>(dr.shape)];
+    const int i0 = dr.i0, i1 = dr.i1, j0 = dr.j0, j1 = dr.j1;
     for (int j = j0; j <= j1; ++j) {
       const double py = req.y0 + (j + 0.5) * t;
       for (int i = i0; i <= i1; ++i) {
