@@ -12,6 +12,7 @@
 #include "agrivo/camera/undistort.h"
 #include "agrivo/core/check.h"
 #include "agrivo/core/error.h"
+#include "agrivo/geometry/angles.h"
 #include "agrivo/odometry/stereo_direct.h"
 #include "agrivo/odometry/stereo_match.h"
 
@@ -122,7 +123,6 @@ bool StereoDownOptions::isValid(std::string* why) const {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 /// Matching precision assumed for weighting the 3D points (px): the same for position and
 /// disparity (documented in docs/odometry_stereo.md).
 constexpr double kSigmaPx = 0.1;
@@ -269,7 +269,7 @@ DepthFreeFit depthFreeYaw(const std::vector<Eigen::Vector3d>& rk, const std::vec
     }
     return 0.5 * (a + b);
   };
-  const double span = 5.0 * 3.14159265358979323846 / 180.0;
+  const double span = deg2rad(5.0);
   double psi = minimise(psi0 - span, psi0 + span);
   std::vector<double> e(n), ein;
   for (int round = 0; round < 6; ++round) {
@@ -411,10 +411,10 @@ struct StereoDownOdometer::Impl {
   void checkGround(const SE3d& T_B_S, const char* which) const {
     const Eigen::Vector3d axis = T_B_S.rotation() * Eigen::Vector3d::UnitZ();
     const double down = -axis.z();
-    if (!(down > std::cos(opt.max_tilt_deg * kPi / 180.0)))
+    if (!(down > std::cos(deg2rad(opt.max_tilt_deg))))
       throw InvalidArgument(std::string("StereoDownOdometer: ") + which +
                             " does not look at the ground (optical axis " +
-                            std::to_string(std::acos(std::clamp(down, -1.0, 1.0)) * 180.0 / kPi) +
+                            std::to_string(rad2deg(std::acos(std::clamp(down, -1.0, 1.0)))) +
                             " deg from straight down, max_tilt_deg " +
                             std::to_string(opt.max_tilt_deg) + ")");
     if (!(T_B_S.translation().z() > 0.0))

@@ -470,18 +470,19 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
   }
 }
 
-// Flat ground, no boxes, no shadows: the image row v, each sub-sample a ray-plane
-// intersection and one trilinear albedo lookup. Kept apart from renderRows so that the
-// compiler keeps its few constants in registers (inside renderRows they spilled to the stack).
-void Renderer::renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v,
-                             Terrain::Sampler& sampler, float* dst) const {
+// Flat ground, no boxes: the image row v, each sub-sample a ray-plane intersection and one
+// trilinear albedo lookup, lit by irradiance(x, y). Kept apart from renderRows so that the
+// compiler keeps its few constants in registers (inside renderRows they spilled to the stack;
+// hence noinline).
+template <class Irradiance>
+[[gnu::noinline]] void Renderer::renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v,
+                             Terrain::Sampler& sampler, const Irradiance& irradiance, float* dst) const {
   const Scene& sc = *scene_;
   const int ss = options_.supersampling;
   const int nss = ss * ss;
   const int W = camera_.width;
   const double inv_n = 1.0 / nss;
   const double sky = sc.light.sky, max_range = sc.max_range_m;
-  const double irr = sc.light.ambient + sc.light.sun * std::max(0.0, sc.light.to_sun_w.normalized().z());
   const double dz0 = sc.ground->flatHeight() - o.z();
   const double r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1), r12 = R(1, 2),
                r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
@@ -491,7 +492,7 @@ void Renderer::renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o,
   const float* angles = &pixel_angle_[pix0];
   // Per pixel, first all sub-samples' ground points, then their lookups: the lookups'
   // loads, independent of one another, then overlap.
-  constexpr int kMaxSub = 64;
+  constexpr int kMaxSub = 64;  // supersampling <= 8 (RenderOptions::Check)
   double gx[kMaxSub], gy[kMaxSub];
   for (int u = 0; u < W; ++u, rays += nss) {
     double sum = 0.0;
@@ -519,7 +520,7 @@ void Renderer::renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o,
       // ground (their footprints differ by well under 1 %).
       const Terrain::Sampler::Lod lod =
           sampler.lodFor(t_first * static_cast<double>(angles[u]) / std::sqrt(std::max(-dz_first, 1e-3)));
-      for (int k = 0; k < n; ++k) sum += static_cast<double>(sampler.albedo(gx[k], gy[k], lod)) * irr;
+      for (int k = 0; k < n; ++k) sum += static_cast<double>(sampler.albedo(gx[k], gy[k], lod)) * irradiance(gx[k], gy[k]);
     }
     dst[u] = static_cast<float>(sum * inv_n);
   }
@@ -582,6 +583,9 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
     }
     return vis;
   };
+  // Irradiance of flat ground: from the sun (before shadows) and in all.
+  const double sun_irradiance = sc.light.sun * std::max(0.0, to_sun.z());
+  const double flat_irradiance = sc.light.ambient + sun_irradiance;
 
   // Shades a ray's hit.
   auto shade = [&](const Eigen::Vector3d& d, const RayHit& hit, double pixel_angle) {
@@ -631,43 +635,13 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
 
   for (int v = row0; v < row1; ++v) {
     float* dst = out.ptr<float>(v);
-    if (flat && casters.empty()) {
-      renderFlatRow(R, o, v, sampler, dst);
-      continue;
-    }
     if (flat) {
-      for (int u = 0; u < W; ++u) {
-        const std::size_t pix = static_cast<std::size_t>(v) * W + u;
-        const double pixel_angle = pixel_angle_[pix];
-        const Eigen::Vector3f* rays = &rays_s_[pix * nss];
-        double sum = 0.0;
-        // The sub-samples of a pixel share the mip levels of the first one that hits the
-        // ground (their footprints differ by well under 1 %).
-        Terrain::Sampler::Lod lod;
-        bool have_lod = false;
-        for (int k = 0; k < nss; ++k) {
-          const Eigen::Vector3f& r = rays[k];
-          if (std::isnan(r.z())) continue;  // outside the lens model: black
-          const Eigen::Vector3d d = R * r.cast<double>();
-          if (d.z() >= -1e-12) {
-            sum += sc.light.sky;
-            continue;
-          }
-          const double t = (h0 - o.z()) / d.z();
-          if (t <= 0.0 || t > sc.max_range_m) {
-            sum += sc.light.sky;
-            continue;
-          }
-          const double px = o.x() + t * d.x(), py = o.y() + t * d.y();
-          if (!have_lod) {
-            const double cos_inc = -d.z();
-            lod = sampler.lodFor(t * pixel_angle / std::sqrt(std::max(cos_inc, 1e-3)));
-            have_lod = true;
-          }
-          const double a = sampler.albedo(px, py, lod);
-          sum += a * (sc.light.ambient + sc.light.sun * std::max(0.0, to_sun.z()) * sunVisibility({px, py, h0}));
-        }
-        dst[u] = static_cast<float>(sum * inv_n);
+      if (casters.empty()) {
+        renderFlatRow(R, o, v, sampler, [flat_irradiance](double, double) { return flat_irradiance; }, dst);
+      } else {
+        renderFlatRow(R, o, v, sampler, [&](double x, double y) {
+          return sc.light.ambient + sun_irradiance * sunVisibility({x, y, h0});
+        }, dst);
       }
       continue;
     }

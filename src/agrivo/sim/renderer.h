@@ -69,8 +69,9 @@ class Renderer {
   void castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* d_w, const double* pixel_angle, int n,
                 TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits) const;
   void renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out) const;
+  template <class Irradiance>
   void renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v, Terrain::Sampler& sampler,
-                     float* dst) const;
+                     const Irradiance& irradiance, float* dst) const;
 
   std::shared_ptr<const Scene> scene_;
   Camera camera_;
