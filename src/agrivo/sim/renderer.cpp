@@ -105,366 +105,57 @@ RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Tim
   return hit;
 }
 
-namespace {
-
-// The state of one ray's march over the height field (see castRays). The march is the loop
-// "for each block along the ray: skip it, or step through it, looking at the bilinear cell at
-// each step's end, until one holds the surface crossing, solved exactly", cut after every
-// cell lookup into rounds, so that the lookups of several rays, independent of one another,
-// overlap: a ray issues its lookup in one round and uses it in the next, after the other rays
-// have issued theirs, so one lookup's latency (a dependent chain of address arithmetic, tile
-// fetch and loads) hides behind the others' instead of adding up.
-//
-// Over one bilinear cell the surface is h = v00 + (v10 - v00) u + (v01 - v00) w + k u w (u, w
-// the position in the cell), and u, w and z are linear in the ray parameter, so z - h is a
-// quadratic in t: its first root in the cell is the exact crossing with the level's bilinear
-// surface. In a block the ray first looks at the cell where it enters (a near-vertical ray
-// usually meets the surface there), then at the cell at the end of each step (steps of
-// march_step_texels texels or of march_step_pixels footprints); when a step's cell starts
-// below the surface, false position narrows the bracket, each new point's cell solved
-// exactly. (Looking at every cell crossed instead costs 25-60 % more on soil and leaves.)
-struct March {
-  enum State : int { kCell, kDone };
-  Eigen::Vector3d d;
-  double pixel_angle;
-  double t_exit, dxy, stretch;
-  double inv_dx, inv_dy, inv_dz, inv_dxy;  // 1 / d.x etc. (0 where the component is ~0)
-  double best;  // nearest hit so far (boxes, max range)
-  double tile_x0, tile_y0, tile_x1, tile_y1;  // tile already checked
-  int tile_level;
-  int guard;
-  int state;
-  int level;  // level of the current block
-  double du, dw;    // cell coordinates per unit t at the block's level (d.x / texel, d.y / texel)
-  double tu, tw;    // t per cell along x and y at that level (texel / d.x, texel / d.y; 0 if ~0)
-  bool b_known;     // the bracket's far end is known to lie below the surface
-  int iter;         // false-position rounds in this bracket
-  double t_leave, nudge, dt;
-  double a, fa, b, fb;  // bracket [a, b]: the ray above the surface at a (fa > 0 once known)
-  double t_q;           // where the pending cell lookup was made
-  Terrain::Sampler::Cell cell;  // the pending lookup
-  double t_hit;
-};
-
-}  // namespace
-
-void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, const double* pixel_angles,
-                        int n, TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits) const {
+void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, const double* pixel_angles, int n,
+                        TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits) const {
   const Scene& sc = *scene_;
   const Terrain& ground = *sc.ground;
-  const double hmax = ground.maxHeight(), hmin = ground.minHeight();
-  const bool flat = ground.isFlat();
-  const double inv_tile_texels = 1.0 / ground.options().tile_texels;
-  const int max_refine = options_.refine_iterations;
-  const double march_step_texels = options_.march_step_texels, march_step_pixels = options_.march_step_pixels;
-  constexpr int kPacket = 16;
-  March m[kPacket];
-  int active[kPacket];
-
-  auto lookup = [&](March& s, double t) {
-    s.t_q = t;
-    sampler.heightCell(s.level, o.x() + t * s.d.x(), o.y() + t * s.d.y(), &s.cell);
-  };
-  // False position inside the bracket (kept strictly inside it).
-  auto falsePosition = [](const March& s) {
-    double c = (s.fa - s.fb) != 0.0 ? s.a + s.fa * (s.b - s.a) / (s.fa - s.fb) : 0.5 * (s.a + s.b);
-    if (!(c > s.a && c < s.b)) c = 0.5 * (s.a + s.b);
-    return c;
-  };
-  // March block by block from t: where the ray stays above a block's maximum height it skips
-  // the block (whole tiles first, then blocks; a tile is looked at once, when the ray enters
-  // it); in the first block that may hold the surface, it issues the lookup of the cell where
-  // the ray enters (state kCell), or ends the march.
-  auto walk = [&](March& s, double t) {
-    const Eigen::Vector3d& d = s.d;
-    for (; s.guard < 100000 && t < s.t_exit; ++s.guard) {
-      const Eigen::Vector3d p = o + t * d;
-      const double footprint = t * s.pixel_angle;
-      const int level = static_cast<int>(sampler.levelFor(footprint));  // >= 0
-      double bx0, by0, bx1, by1;
-      const bool new_tile = !(p.x() >= s.tile_x0 && p.x() < s.tile_x1 && p.y() >= s.tile_y0 && p.y() < s.tile_y1) ||
-                            level != s.tile_level;
-      if (new_tile) {
-        const double tmax = sampler.tileMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
-        if (p.z() > tmax) {
-          double t_tile = s.t_exit;
-          if (d.x() > 1e-15) t_tile = std::min(t_tile, t + (bx1 - p.x()) * s.inv_dx);
-          if (d.x() < -1e-15) t_tile = std::min(t_tile, t + (bx0 - p.x()) * s.inv_dx);
-          if (d.y() > 1e-15) t_tile = std::min(t_tile, t + (by1 - p.y()) * s.inv_dy);
-          if (d.y() < -1e-15) t_tile = std::min(t_tile, t + (by0 - p.y()) * s.inv_dy);
-          const double t_below_tile = (tmax - o.z()) * s.inv_dz;
-          const double texel_t = (bx1 - bx0) * inv_tile_texels;
-          const double nudge_t = s.dxy > 1e-12 ? 1e-4 * texel_t * s.inv_dxy : 1e-9;
-          if (t_below_tile >= t_tile) {
-            t = t_tile + nudge_t;
-            continue;
-          }
-          if (t_below_tile > t) {
-            // Down to the tile's maximum, still inside this tile: it need not be looked at
-            // again unless the level changed on the way.
-            t = t_below_tile;
-            s.tile_x0 = bx0;
-            s.tile_y0 = by0;
-            s.tile_x1 = bx1;
-            s.tile_y1 = by1;
-            s.tile_level = level;
-            continue;
-          }
-        }
-        s.tile_x0 = bx0;
-        s.tile_y0 = by0;
-        s.tile_x1 = bx1;
-        s.tile_y1 = by1;
-        s.tile_level = level;
-      }
-      const double bmax = sampler.blockMax(level, p.x(), p.y(), &bx0, &by0, &bx1, &by1);
-      double t_leave = s.t_exit;
-      if (d.x() > 1e-15) t_leave = std::min(t_leave, t + (bx1 - p.x()) * s.inv_dx);
-      if (d.x() < -1e-15) t_leave = std::min(t_leave, t + (bx0 - p.x()) * s.inv_dx);
-      if (d.y() > 1e-15) t_leave = std::min(t_leave, t + (by1 - p.y()) * s.inv_dy);
-      if (d.y() < -1e-15) t_leave = std::min(t_leave, t + (by0 - p.y()) * s.inv_dy);
-      const double texel = (bx1 - bx0) * (1.0 / Terrain::kBlock);
-      const double nudge = s.dxy > 1e-12 ? 1e-4 * texel * s.inv_dxy : 1e-9;
-      double t0 = t;
-      if (p.z() > bmax) {
-        const double t_below = (bmax - o.z()) * s.inv_dz;
-        if (t_below >= t_leave) {  // above everything in this block
-          t = t_leave + nudge;
-          continue;
-        }
-        t0 = t_below;
-      }
-      if (!(t0 < t_leave)) {
-        t = t_leave + nudge;
-        continue;
-      }
-      // Steps of a few texels or of the sub-sample's footprint (stretched along the ray at
-      // grazing incidence).
-      const double step_m = std::max(march_step_texels * texel, march_step_pixels * footprint * s.stretch);
-      s.dt = s.dxy > 1e-12 ? std::max(step_m * s.inv_dxy, 1e-9) : t_leave - t0;
-      s.level = level;
-      s.t_leave = t_leave;
-      s.nudge = nudge;
-      s.du = d.x() / texel;
-      s.dw = d.y() / texel;
-      s.tu = texel * s.inv_dx;
-      s.tw = texel * s.inv_dy;
-      // The first lookup is the cell where the ray enters: it gives the value at t0 (or the
-      // crossing, when it lies in that cell).
-      s.a = t0;
-      s.fa = 1.0;  // not known yet: the cell at a gives it
-      s.b = std::min(t_leave, t0 + s.dt);
-      s.b_known = false;
-      s.iter = 0;
-      lookup(s, std::min(t0 + nudge, 0.5 * (t0 + s.b)));
-      s.state = March::kCell;
-      return;
-    }
-    s.state = March::kDone;
-  };
-  // No crossing up to a, the bracket's far end not known to be below the surface: look at
-  // the step's end, or step on, or leave the block.
-  auto moveOn = [&](March& s) {
-    if (s.a < s.b - 1e-12 * (1.0 + s.b)) {
-      lookup(s, s.b);
-      return;
-    }
-    if (s.b >= s.t_leave) {
-      ++s.guard;
-      walk(s, s.t_leave + s.nudge);
-      return;
-    }
-    s.a = s.b;
-    s.b = std::min(s.t_leave, s.a + s.dt);
-    lookup(s, s.b);
-  };
-  // The pending cell lookup came back: solve z - h = 0 over the part of the bracket [a, b]
-  // inside that cell, then finish, narrow the bracket, step on, or leave the block.
-  auto cellDone = [&](March& s) {
-    if (++s.guard > 100000) {  // cannot happen with finite input; a miss rather than a hang
-      s.state = March::kDone;
-      return;
-    }
-    const Terrain::Sampler::Cell& c = s.cell;
-    const double du = s.du, dw = s.dw;
-    // The cell's extent along the ray, relative to t_q, cut to the bracket.
-    double lo = s.a - s.t_q, hi = s.b - s.t_q;
-    if (s.tu > 0.0) {
-      lo = std::max(lo, -c.u * s.tu);
-      hi = std::min(hi, (1.0 - c.u) * s.tu);
-    } else if (s.tu < 0.0) {
-      lo = std::max(lo, (1.0 - c.u) * s.tu);
-      hi = std::min(hi, -c.u * s.tu);
-    }
-    if (s.tw > 0.0) {
-      lo = std::max(lo, -c.w * s.tw);
-      hi = std::min(hi, (1.0 - c.w) * s.tw);
-    } else if (s.tw < 0.0) {
-      lo = std::max(lo, (1.0 - c.w) * s.tw);
-      hi = std::min(hi, -c.w * s.tw);
-    }
-    if (hi < lo) hi = lo;  // rounding at a cell corner
-    // Quick test: the ray (descending) stays above the cell's highest corner, which bounds
-    // the bilinear surface over it: no crossing here.
-    const float cmax = std::max(std::max(c.v00, c.v10), std::max(c.v01, c.v11));
-    if (o.z() + (s.t_q + hi) * s.d.z() > static_cast<double>(cmax) && !s.b_known) {
-      s.a = s.t_q + std::max(hi, 0.0);
-      s.fa = o.z() + s.a * s.d.z() - static_cast<double>(cmax);  // a lower bound: > 0
-      moveOn(s);
-      return;
-    }
-    const double e10 = static_cast<double>(c.v10) - static_cast<double>(c.v00);
-    const double e01 = static_cast<double>(c.v01) - static_cast<double>(c.v00);
-    const double k = static_cast<double>(c.v00) - static_cast<double>(c.v10) - static_cast<double>(c.v01) +
-                     static_cast<double>(c.v11);
-    const double h_q = static_cast<double>(c.v00) + e10 * c.u + e01 * c.w + k * c.u * c.w;
-    // z - h = f0 + f1 tau + f2 tau^2, tau = t - t_q.
-    const double f0 = o.z() + s.t_q * s.d.z() - h_q;
-    const double f1 = s.d.z() - (e10 + k * c.w) * du - (e01 + k * c.u) * dw;
-    const double f2 = -k * du * dw;
-    auto fq = [&](double tau) { return f0 + tau * (f1 + tau * f2); };
-    const double f_lo = fq(lo), f_hi = fq(hi);
-    const bool cell_starts_late = lo > s.a - s.t_q;
-    if (cell_starts_late && f_lo <= 0.0) {
-      // The crossing lies before this cell, between a and the cell's start: narrow to it.
-      s.b = s.t_q + lo;
-      s.fb = f_lo;
-      s.b_known = true;
-      if (++s.iter > max_refine) {
-        s.t_hit = s.b;
-        s.state = March::kDone;
-        return;
-      }
-      lookup(s, falsePosition(s));
-      return;
-    }
-    // The first root in [lo, hi], if any.
-    double r_hi = hi;
-    bool root = false;
-    if (f_lo <= 0.0) {
-      s.t_hit = s.t_q + lo;
-      s.state = March::kDone;
-      return;
-    }
-    if (f_hi <= 0.0) {
-      root = true;
-    } else if (f2 > 0.0) {  // convex: may dip below zero inside the cell
-      const double tv = -f1 / (2.0 * f2);
-      if (tv > lo && tv < hi && fq(tv) <= 0.0) {
-        root = true;
-        r_hi = tv;
-      }
-    }
-    if (root) {
-      // f(lo) > 0 >= f(r_hi): one root in between.
-      const double f_r = fq(r_hi);
-      double tau = lo + f_lo * (r_hi - lo) / (f_lo - f_r);  // linear: exact when f2 = 0
-      if (std::fabs(f2) * (r_hi - lo) * (r_hi - lo) > 1e-9 * (std::fabs(f_lo) + std::fabs(f_r))) {
-        const double disc = std::max(0.0, f1 * f1 - 4.0 * f2 * f0);
-        const double q = -0.5 * (f1 + std::copysign(std::sqrt(disc), f1));
-        const double r1 = q / f2, r2 = q != 0.0 ? f0 / q : r1;
-        const double slack = 1e-9 * (r_hi - lo) + 1e-15;
-        double best_r = kInf;
-        if (r1 >= lo - slack && r1 <= r_hi + slack) best_r = r1;
-        if (r2 >= lo - slack && r2 <= r_hi + slack) best_r = std::min(best_r, r2);
-        if (best_r < kInf) tau = std::clamp(best_r, lo, r_hi);
-      }
-      s.t_hit = s.t_q + tau;
-      s.state = March::kDone;
-      return;
-    }
-    // No crossing in this cell: the ray is above the surface at the cell's end (and at t_q,
-    // which keeps the march moving when rounding puts the end a hair before it).
-    s.a = s.t_q + std::max(hi, 0.0);
-    s.fa = f_hi;
-    if (s.b_known) {
-      if (s.a >= s.b || ++s.iter > max_refine) {
-        s.t_hit = s.b;
-        s.state = March::kDone;
-        return;
-      }
-      lookup(s, falsePosition(s));
-      return;
-    }
-    moveOn(s);
-  };
-
-  for (int base = 0; base < n; base += kPacket) {
-    const int count = std::min(kPacket, n - base);
-    int n_active = 0;
-    for (int k = 0; k < count; ++k) {
+  constexpr int kChunk = 64;
+  double t0[kChunk], t1[kChunk], best[kChunk];
+  Terrain::Sampler::SurfaceHit g[kChunk];
+  for (int base = 0; base < n; base += kChunk) {
+    const int m = std::min(kChunk, n - base);
+    for (int k = 0; k < m; ++k) {
       const Eigen::Vector3d& d = dirs[base + k];
       RayHit& hit = hits[base + k];
       hit = RayHit();
-      double best = sc.max_range_m;
+      best[k] = sc.max_range_m;
       // Boxes (benches, objects).
       for (std::size_t b = 0; b < sc.boxes.size(); ++b) {
         const BoxObject& box = sc.boxes[b];
         const Eigen::Vector3d shift = box.velocity_w * nsToSeconds(t_ns - box.t_ref_ns);
         int axis = -1;
         const double t = intersectBox(o, d, box.min_w + shift, box.max_w + shift, &axis);
-        if (t < best) {
-          best = t;
+        if (t < best[k]) {
+          best[k] = t;
           hit.what = RayHit::What::kBox;
           hit.box = static_cast<int>(b);
         }
       }
-      March& s = m[k];
-      s.best = best;
-      s.state = March::kDone;
-      s.t_hit = -1.0;
+      // The ground, between the heights of its highest and lowest points (an empty range
+      // for rays that do not descend).
+      t0[k] = 0.0;
+      t1[k] = -1.0;
       if (d.z() < -1e-12) {
-        if (flat) {
-          const double t = (ground.flatHeight() - o.z()) / d.z();
-          if (t > 0.0 && t < best) s.t_hit = t;
+        if (ground.isFlat()) {
+          t1[k] = best[k];
         } else {
-          const double t_enter = std::max(0.0, (hmax - o.z()) / d.z());
-          const double t_exit = std::min(best, (hmin - o.z()) / d.z());
-          if (t_enter < t_exit) {
-            s.d = d;
-            s.pixel_angle = pixel_angles[base + k];
-            s.t_exit = t_exit;
-            s.dxy = std::sqrt(d.x() * d.x() + d.y() * d.y());  // |d| = 1: no overflow
-            s.inv_dx = std::fabs(d.x()) > 1e-15 ? 1.0 / d.x() : 0.0;
-            s.inv_dy = std::fabs(d.y()) > 1e-15 ? 1.0 / d.y() : 0.0;
-            s.inv_dz = 1.0 / d.z();  // d.z < -1e-12 here
-            s.inv_dxy = s.dxy > 1e-12 ? 1.0 / s.dxy : 0.0;
-            s.stretch = 1.0 / std::max(-d.z(), 0.05);
-            s.tile_x0 = s.tile_y0 = 0;
-            s.tile_x1 = s.tile_y1 = -1;
-            s.tile_level = -1;
-            s.guard = 0;
-            walk(s, t_enter);
-            if (s.state != March::kDone) active[n_active++] = k;
-          }
+          t0[k] = std::max(0.0, (ground.maxHeight() - o.z()) / d.z());
+          t1[k] = std::min(best[k], (ground.minHeight() - o.z()) / d.z());
         }
       }
     }
-
-    // Round by round: each active ray uses the cell it looked up in the last round and issues
-    // its next lookup.
-    while (n_active > 0) {
-      int still = 0;
-      for (int i = 0; i < n_active; ++i) {
-        March& s = m[active[i]];
-        cellDone(s);
-        if (s.state != March::kDone) active[still++] = active[i];
-      }
-      n_active = still;
-    }
-
-    for (int k = 0; k < count; ++k) {
-      const March& s = m[k];
+    sampler.firstHits(o, dirs + base, m, t0, t1, pixel_angles + base, g);
+    for (int k = 0; k < m; ++k) {
       RayHit& hit = hits[base + k];
-      double best = s.best;
-      if (s.t_hit >= 0.0 && s.t_hit < best) {
-        best = s.t_hit;
+      if (g[k].t > 0.0 && g[k].t < best[k]) {
+        best[k] = g[k].t;
         hit.what = RayHit::What::kGround;
         hit.box = -1;
+        hit.n_w = Eigen::Vector3d(-g[k].dzdx, -g[k].dzdy, 1.0).normalized();
       }
       if (hit.what != RayHit::What::kNothing) {
-        hit.range = best;
-        hit.p_w = o + best * dirs[base + k];
+        hit.range = best[k];
+        hit.p_w = o + best[k] * dirs[base + k];
       }
     }
   }
@@ -591,12 +282,10 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
   auto shade = [&](const Eigen::Vector3d& d, const RayHit& hit, double pixel_angle) {
     if (hit.what == RayHit::What::kNothing) return sc.light.sky;
     const Eigen::Vector3d& p = hit.p_w;
-    Eigen::Vector3d n;
+    Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
     double albedo;
     if (hit.what == RayHit::What::kGround) {
-      const double cos0 = std::max(-d.z(), 1e-3);
-      const double footprint = hit.range * pixel_angle / std::sqrt(cos0);
-      n = sampler.normal(p.x(), p.y(), std::max(footprint, ground.finestTexel()));
+      n = hit.n_w;
       const double cos_inc = std::max(std::fabs(n.dot(d)), 1e-3);
       albedo = sampler.albedo(p.x(), p.y(), hit.range * pixel_angle / std::sqrt(cos_inc));
     } else {

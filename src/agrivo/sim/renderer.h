@@ -38,6 +38,8 @@ struct RayHit {
   Eigen::Vector3d p_w = Eigen::Vector3d::Zero();  ///< hit point (m)
   double range = 0.0;                             ///< distance from the optical centre (m)
   int box = -1;                                   ///< index of the box hit
+  /// Ground hits: the unit normal of the surface hit (world, z up).
+  Eigen::Vector3d n_w = Eigen::Vector3d::UnitZ();
 };
 
 class Renderer {

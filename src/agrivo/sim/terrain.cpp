@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "agrivo/core/check.h"
 #include "agrivo/core/error.h"
@@ -176,6 +177,259 @@ const Terrain::Tile& Terrain::Sampler::fetchSlow(int level, std::int64_t ix, std
   }
   last_[static_cast<std::size_t>(level)] = {ix, iy, s.tile.get()};
   return *s.tile;
+}
+
+namespace {
+
+/// The first root in [0, len] of f(tau) = f0 + f1 tau + f2 tau^2 with f0 > 0 (the ray above
+/// the surface at the cell's entry), or -1: where the ray, descending through one bilinear
+/// cell, meets its surface.
+double firstRoot(double f0, double f1, double f2, double len) {
+  auto f = [&](double tau) { return f0 + tau * (f1 + tau * f2); };
+  double hi = len;
+  double f_hi = f(len);
+  if (!(f_hi <= 0.0)) {
+    // Above the surface at both ends: a crossing needs a convex f dipping below zero.
+    if (!(f2 > 0.0)) return -1.0;
+    const double tv = -f1 / (2.0 * f2);
+    if (!(tv > 0.0 && tv < len)) return -1.0;
+    const double f_v = f(tv);
+    if (!(f_v <= 0.0)) return -1.0;
+    hi = tv;
+    f_hi = f_v;
+  }
+  // f(0) > 0 >= f(hi): one root in between. Linear interpolation is exact when f2 = 0;
+  // otherwise the stable quadratic formula, its root in [0, hi] taken.
+  double tau = f0 * hi / (f0 - f_hi);
+  if (std::fabs(f2) * hi * hi > 1e-9 * (std::fabs(f0) + std::fabs(f_hi))) {
+    const double disc = std::max(0.0, f1 * f1 - 4.0 * f2 * f0);
+    const double q = -0.5 * (f1 + std::copysign(std::sqrt(disc), f1));
+    const double r1 = q / f2, r2 = q != 0.0 ? f0 / q : r1;
+    const double slack = 1e-9 * hi + 1e-15;
+    double best = std::numeric_limits<double>::infinity();
+    if (r1 >= -slack && r1 <= hi + slack) best = r1;
+    if (r2 >= -slack && r2 <= hi + slack) best = std::min(best, r2);
+    if (best < std::numeric_limits<double>::infinity()) tau = std::clamp(best, 0.0, hi);
+  }
+  return tau;
+}
+
+}  // namespace
+
+namespace {
+
+// One ray's march in Terrain::Sampler::firstHits: walking blocks (kWalk) or crossing the
+// cells of one block (kCell).
+struct MarchState {
+  enum Mode : int { kWalk, kCell, kDone };
+  int mode;
+  int level;          // level of the grid below (-1: none yet)
+  int checked_level;  // level of checked_tile
+  int guard;
+  const void* checked_tile;  // the tile whose maximum was looked at last
+  double dx, dy;             // direction (x, y); d.z is in dz
+  double dz, inv_dz, t, t1, pixel_angle;
+  // The ray in grid coordinates of `level`: g(t) = g0 + t * dg, cell (i, j) = [i, i+1) x [j, j+1).
+  double gx0, gy0, du, dw, inv_du, inv_dw, nudge;
+  // The block being crossed: its tile's first cell (ti0, tj0), its first cell (bi, bj) and
+  // the current cell (ci, cj) in the tile, where the ray leaves the block, the next cell
+  // boundaries along x and y, and where the ray entered the current cell.
+  std::int64_t ti0, tj0;
+  int bi, bj, ci, cj, si, sj;
+  const float* h;
+  double t_leave, tx, ty, step_x, step_y, ta;
+};
+
+}  // namespace
+
+Terrain::Sampler::SurfaceHit Terrain::Sampler::firstHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                                                        double t0, double t1, double pixel_angle) {
+  SurfaceHit hit;
+  firstHits(o, &d, 1, &t0, &t1, &pixel_angle, &hit);
+  return hit;
+}
+
+void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count,
+                                 const double* t0s, const double* t1s, const double* pixel_angles,
+                                 SurfaceHit* hits) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double oz = o.z();
+  const int n = terrain_.options_.tile_texels;
+  const int stride = n + 1;
+  const int nb = n / kBlock;
+  const std::int64_t mask = n - 1;
+  // Where the ray leaves [lo, lo + width) along one axis (+inf if parallel to it).
+  auto leaveAt = [](double g0, double dg, double inv_dg, std::int64_t lo, int width) {
+    if (dg > 0.0) return (static_cast<double>(lo + width) - g0) * inv_dg;
+    if (dg < 0.0) return (static_cast<double>(lo) - g0) * inv_dg;
+    return kInf;
+  };
+
+  constexpr int kPacket = 16;
+  MarchState st[kPacket];
+  int active[kPacket];
+  for (int base = 0; base < count; base += kPacket) {
+    const int m = std::min(kPacket, count - base);
+    int n_active = 0;
+    for (int r = 0; r < m; ++r) {
+      const Eigen::Vector3d& d = dirs[base + r];
+      SurfaceHit& hit = hits[base + r];
+      hit = SurfaceHit();
+      const double t0 = t0s[base + r], t1 = t1s[base + r];
+      if (!(d.z() < 0.0)) continue;
+      if (terrain_.flat_) {
+        const double t = (terrain_.flat_h_ - oz) / d.z();
+        if (t >= t0 && t < t1) hit.t = t;
+        continue;
+      }
+      MarchState& s = st[r];
+      s.mode = MarchState::kWalk;
+      s.level = s.checked_level = -1;
+      s.checked_tile = nullptr;
+      s.guard = 0;
+      s.dx = d.x();
+      s.dy = d.y();
+      s.dz = d.z();
+      s.inv_dz = 1.0 / d.z();
+      s.t = t0;
+      s.t1 = t1;
+      s.pixel_angle = pixel_angles[base + r];
+      active[n_active++] = r;
+    }
+
+    // Walks from s.t through tiles and blocks until a block may hold the surface; sets up
+    // the crossing of its cells (kCell), or ends the march (kDone).
+    auto walk = [&](MarchState& s) {
+      for (; s.t < s.t1 && s.guard < (1 << 22); ++s.guard) {
+        const double t = s.t;
+        const int l = static_cast<int>(levelFor(t * s.pixel_angle));  // >= 0: truncation is floor
+        if (l != s.level) {
+          s.level = l;
+          const double inv = inv_texel_[static_cast<std::size_t>(l)];
+          s.gx0 = o.x() * inv - 0.5;
+          s.gy0 = o.y() * inv - 0.5;
+          s.du = s.dx * inv;
+          s.dw = s.dy * inv;
+          s.inv_du = std::fabs(s.du) > 1e-300 ? 1.0 / s.du : 0.0;
+          s.inv_dw = std::fabs(s.dw) > 1e-300 ? 1.0 / s.dw : 0.0;
+          s.step_x = s.inv_du != 0.0 ? std::fabs(s.inv_du) : kInf;
+          s.step_y = s.inv_dw != 0.0 ? std::fabs(s.inv_dw) : kInf;
+          s.si = s.du > 0.0 ? 1 : -1;
+          s.sj = s.dw > 0.0 ? 1 : -1;
+          // A step of 1e-4 cell past a boundary, so that the next lookup lands beyond it.
+          s.nudge = 1e-4 / std::max(std::fabs(s.du) + std::fabs(s.dw), 1e-12);
+        }
+        const std::int64_t gi = floorTexel(s.gx0 + t * s.du), gj = floorTexel(s.gy0 + t * s.dw);
+        const Tile& tile = fetch(s.level, gi >> shift_, gj >> shift_);
+        const std::int64_t ti0 = gi & ~mask, tj0 = gj & ~mask;  // the tile's first cell
+        const double z = oz + t * s.dz;
+        if (&tile != s.checked_tile || s.level != s.checked_level) {
+          s.checked_tile = &tile;
+          s.checked_level = s.level;
+          if (z > static_cast<double>(tile.max_height)) {
+            const double t_tile =
+                std::min(leaveAt(s.gx0, s.du, s.inv_du, ti0, n), leaveAt(s.gy0, s.dw, s.inv_dw, tj0, n));
+            const double t_below = (static_cast<double>(tile.max_height) - oz) * s.inv_dz;
+            s.t = t_below >= t_tile ? t_tile + s.nudge : t_below;
+            continue;
+          }
+        }
+        const int li = static_cast<int>(gi - ti0), lj = static_cast<int>(gj - tj0);
+        const int bi = li & ~(kBlock - 1), bj = lj & ~(kBlock - 1);
+        const double bmax =
+            static_cast<double>(tile.block_max[static_cast<std::size_t>(bj / kBlock) * nb + bi / kBlock]);
+        const double t_leave = std::min({s.t1, leaveAt(s.gx0, s.du, s.inv_du, ti0 + bi, kBlock),
+                                         leaveAt(s.gy0, s.dw, s.inv_dw, tj0 + bj, kBlock)});
+        double ta = t;
+        if (z > bmax) {
+          const double t_below = (bmax - oz) * s.inv_dz;
+          if (t_below >= t_leave) {  // above everything in this block
+            s.t = t_leave + s.nudge;
+            continue;
+          }
+          ta = t_below;
+        }
+        // Cross every cell of the block the ray meets from ta, in order (a 2D DDA).
+        const int ci = std::clamp(static_cast<int>(floorTexel(s.gx0 + ta * s.du) - ti0), bi, bi + kBlock - 1);
+        const int cj = std::clamp(static_cast<int>(floorTexel(s.gy0 + ta * s.dw) - tj0), bj, bj + kBlock - 1);
+        s.ti0 = ti0;
+        s.tj0 = tj0;
+        s.bi = bi;
+        s.bj = bj;
+        s.ci = ci;
+        s.cj = cj;
+        s.h = tile.height.data();
+        s.t_leave = t_leave;
+        s.ta = ta;
+        s.tx = s.du != 0.0 ? (static_cast<double>(ti0 + ci + (s.du > 0.0 ? 1 : 0)) - s.gx0) * s.inv_du : kInf;
+        s.ty = s.dw != 0.0 ? (static_cast<double>(tj0 + cj + (s.dw > 0.0 ? 1 : 0)) - s.gy0) * s.inv_dw : kInf;
+        s.mode = MarchState::kCell;
+        return;
+      }
+      s.mode = MarchState::kDone;
+    };
+    // Looks at the current cell: the ray's crossing with its surface ends the march;
+    // otherwise the ray moves to the next cell, or leaves the block.
+    auto cell = [&](MarchState& s, SurfaceHit& hit) {
+      const float* c = s.h + static_cast<std::size_t>(s.ci) * stride + s.cj;
+      const double ta = s.ta;
+      const double tb = std::min({s.tx, s.ty, s.t_leave});
+      const float v00 = c[0], v10 = c[stride], v01 = c[1], v11 = c[stride + 1];
+      const double cmax = static_cast<double>(std::max(std::max(v00, v10), std::max(v01, v11)));
+      if (oz + tb * s.dz <= cmax) {
+        // z - h over the cell, h = v00 + e10 u + e01 w + k u w, as a quadratic in tau = t - ta.
+        const double ua = s.gx0 + ta * s.du - static_cast<double>(s.ti0 + s.ci);
+        const double wa = s.gy0 + ta * s.dw - static_cast<double>(s.tj0 + s.cj);
+        const double e10 = static_cast<double>(v10) - static_cast<double>(v00);
+        const double e01 = static_cast<double>(v01) - static_cast<double>(v00);
+        const double k = static_cast<double>(v00) - static_cast<double>(v10) - static_cast<double>(v01) +
+                         static_cast<double>(v11);
+        const double f0 = oz + ta * s.dz - (static_cast<double>(v00) + e10 * ua + e01 * wa + k * ua * wa);
+        const double f1 = s.dz - (e10 + k * wa) * s.du - (e01 + k * ua) * s.dw;
+        const double f2 = -k * s.du * s.dw;
+        // f0 <= 0: below already (a level change, or the ray's start): the hit is at ta.
+        const double tau = f0 <= 0.0 ? 0.0 : firstRoot(f0, f1, f2, std::max(tb - ta, 0.0));
+        if (tau >= 0.0) {
+          const double inv = inv_texel_[static_cast<std::size_t>(s.level)];
+          hit.t = ta + tau;
+          hit.dzdx = (e10 + k * (wa + tau * s.dw)) * inv;
+          hit.dzdy = (e01 + k * (ua + tau * s.du)) * inv;
+          s.mode = MarchState::kDone;
+          return;
+        }
+      }
+      if (tb < s.t_leave) {
+        s.ta = tb;
+        if (s.tx <= s.ty) {
+          s.ci += s.si;
+          s.tx += s.step_x;
+          if (s.ci >= s.bi && s.ci < s.bi + kBlock) return;
+        } else {
+          s.cj += s.sj;
+          s.ty += s.step_y;
+          if (s.cj >= s.bj && s.cj < s.bj + kBlock) return;
+        }
+        // (rounding at the block's edge: leave it)
+      }
+      s.t = s.t_leave + s.nudge;
+      ++s.guard;
+      walk(s);
+    };
+
+    for (int i = 0; i < n_active; ++i) walk(st[active[i]]);
+    // Round by round, each ray still marching takes one step: the rays' dependent chains
+    // (address arithmetic, loads, the cell test) then overlap instead of adding up.
+    while (n_active > 0) {
+      int still = 0;
+      for (int i = 0; i < n_active; ++i) {
+        const int r = active[i];
+        MarchState& s = st[r];
+        if (s.mode == MarchState::kCell) cell(s, hits[base + r]);
+        if (s.mode != MarchState::kDone) active[still++] = r;
+      }
+      n_active = still;
+    }
+  }
 }
 
 Eigen::Vector3d Terrain::Sampler::normal(double x, double y, double scale_m) {

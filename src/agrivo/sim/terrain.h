@@ -115,11 +115,24 @@ class Terrain {
     void heightCell(int level, double x, double y, Cell* cell);
     /// Level whose texel best matches a footprint (fractional).
     double levelFor(double footprint_m) const;
-    /// Maximum height over the block of bilinear cells containing (x, y) at a level, and the
-    /// block's extent in world metres [x0, x1) x [y0, y1).
-    float blockMax(int level, double x, double y, double* x0, double* y0, double* x1, double* y1);
-    /// The same for the whole tile containing (x, y).
-    float tileMax(int level, double x, double y, double* x0, double* y0, double* x1, double* y1);
+    /// First crossing of the ray o + t d (d.z < 0) with the height field for t in [t0, t1). The ray is walked through the tiles and the blocks
+    /// of kBlock x kBlock cells of the level matching the footprint t * pixel_angle at each
+    /// block's entry (a tile or block whose maximum the ray passes above is skipped whole);
+    /// inside a block every bilinear cell the ray crosses is looked at, and the crossing with
+    /// its surface, a quadratic in t, is solved exactly. A flat terrain is its plane.
+    /// Where the ray met the surface: its parameter and the surface's height gradient there
+    /// (of the cell hit, so the normal belongs to the surface the ray met).
+    struct SurfaceHit {
+      double t = -1.0;                ///< ray parameter (m); < 0: no crossing
+      double dzdx = 0.0, dzdy = 0.0;  ///< height gradient (m/m)
+    };
+    SurfaceHit firstHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t0, double t1,
+                        double pixel_angle);
+    /// firstHit for count rays from o (ray k: direction dirs[k], range [t0s[k], t1s[k]),
+    /// pixel_angles[k]), their marches interleaved so that their memory and arithmetic
+    /// latencies overlap: the same hits as count calls of firstHit.
+    void firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
+                   const double* t1s, const double* pixel_angles, SurfaceHit* hits);
 
    private:
     struct Slot {
@@ -243,39 +256,6 @@ inline void Terrain::Sampler::bilinearAlbedo(int level, double x, double y, floa
     const float bot = b01 + ax * (b11 - b01);
     *v1 = top + ay * (bot - top);
   }
-}
-
-inline float Terrain::Sampler::blockMax(int level, double x, double y, double* x0, double* y0,
-                                        double* x1, double* y1) {
-  const int n = terrain_.options_.tile_texels;
-  const double inv = inv_texel_[static_cast<std::size_t>(level)];
-  const std::int64_t gi = floorTexel(x * inv - 0.5), gj = floorTexel(y * inv - 0.5);
-  const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
-  const std::int64_t mask = n - 1;
-  const int bi = static_cast<int>((gi & mask) / kBlock), bj = static_cast<int>((gj & mask) / kBlock);
-  // Cells with lower corner texel k span [(k + 0.5) texel, (k + 1.5) texel).
-  const std::int64_t ki = (gi & ~std::int64_t{kBlock - 1}), kj = (gj & ~std::int64_t{kBlock - 1});
-  const double texel = texel_[static_cast<std::size_t>(level)];
-  *x0 = (static_cast<double>(ki) + 0.5) * texel;
-  *y0 = (static_cast<double>(kj) + 0.5) * texel;
-  *x1 = *x0 + kBlock * texel;
-  *y1 = *y0 + kBlock * texel;
-  return t.block_max[static_cast<std::size_t>(bj) * (n / kBlock) + bi];
-}
-
-inline float Terrain::Sampler::tileMax(int level, double x, double y, double* x0, double* y0,
-                                       double* x1, double* y1) {
-  const int n = terrain_.options_.tile_texels;
-  const double inv = inv_texel_[static_cast<std::size_t>(level)];
-  const std::int64_t gi = floorTexel(x * inv - 0.5), gj = floorTexel(y * inv - 0.5);
-  const std::int64_t ti = gi >> shift_, tj = gj >> shift_;
-  const Tile& t = fetch(level, ti, tj);
-  const double texel = texel_[static_cast<std::size_t>(level)];
-  *x0 = (static_cast<double>(ti * n) + 0.5) * texel;
-  *y0 = (static_cast<double>(tj * n) + 0.5) * texel;
-  *x1 = *x0 + n * texel;
-  *y1 = *y0 + n * texel;
-  return t.max_height;
 }
 
 inline void Terrain::Sampler::heightCell(int level, double x, double y, Cell* cell) {
