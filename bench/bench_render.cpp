@@ -68,4 +68,11 @@ BENCHMARK_CAPTURE(BM_Flat, soil, "soil")->ArgsProduct({{kDown, kMono}, {1}})->Un
 BENCHMARK_CAPTURE(BM_Flat, sugar_beet_weeds_uneven, "sugar_beet_weeds_uneven")
     ->ArgsProduct({{kDown}, {1, 2}})->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Flat, sugar_beet, "sugar_beet")->ArgsProduct({{kMono}, {1}})->Unit(benchmark::kMillisecond);
+// Height fields with the camera standing still: the ray march and shading alone, without the
+// tiles generated as new ground comes into view.
+void BM_Static(benchmark::State& s, const char* name) {
+  renderLoop(s, makeMaterial(name, 1), static_cast<Rig>(s.range(0)), 1, false);
+}
+BENCHMARK_CAPTURE(BM_Static, soil, "soil")->ArgsProduct({{kDown, kMono}})->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Static, sugar_beet, "sugar_beet")->ArgsProduct({{kMono}})->Unit(benchmark::kMillisecond);
 }  // namespace

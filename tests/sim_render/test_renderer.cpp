@@ -152,8 +152,8 @@ TEST(Renderer, RaysHitTheHeightFieldOnItsSurface) {
 }
 
 // The march solves the crossing with each bilinear cell exactly: a hit lies on the surface
-// the terrain stores (level 0 here: a footprint far below a texel), for steep rays (every
-// cell looked at) and shallow ones (steps, then the bracket narrowed) alike.
+// the terrain stores (level 0 here: a footprint far below a texel), for steep rays and
+// shallow ones alike.
 TEST(Renderer, HitsLieExactlyOnTheStoredBilinearSurface) {
   auto scene = analyticScene(3, 0.08);
   Renderer r(scene, downCamera(), downMount());
@@ -171,6 +171,47 @@ TEST(Renderer, HitsLieExactlyOnTheStoredBilinearSurface) {
         ++hits;
       }
   EXPECT_GT(hits, 200);
+}
+
+// The hit is the first crossing: sampled finely (a tenth of a texel) from where the ray enters
+// the relief's height range, the ray stays above the stored surface until the hit, also for
+// shallow rays that pass over many cells and skip blocks and tiles. The normal returned is the
+// surface's there.
+TEST(Renderer, HitIsTheFirstCrossingOfTheSurface) {
+  auto scene = analyticScene(3, 0.08);
+  Renderer r(scene, downCamera(), downMount());
+  Terrain::Sampler sampler(*scene->ground);
+  const double texel = scene->ground->finestTexel();
+  const double hmax = scene->ground->maxHeight();
+  int hits = 0, shallow = 0;
+  for (const double z0 : {0.453, 0.2})
+    for (double a = -4.0; a <= 4.0; a += 0.5)
+      for (double b = -3.0; b <= 3.0; b += 0.75) {
+        const Eigen::Vector3d o(0.05, 0.1, z0);
+        const Eigen::Vector3d d = Eigen::Vector3d(a, b, -1.0).normalized();
+        const RayHit h = r.castRay(o, d, 0, 1e-5);
+        if (h.what != RayHit::What::kGround) continue;
+        ++hits;
+        if (-d.z() < 0.3) ++shallow;
+        const double t_enter = std::max(0.0, (hmax - o.z()) / d.z());
+        const double dt = 0.1 * texel / std::max(std::hypot(d.x(), d.y()), 1e-3);
+        for (double t = t_enter; t < h.range - 1e-9; t += dt) {
+          const Eigen::Vector3d p = o + t * d;
+          ASSERT_GE(p.z() - static_cast<double>(sampler.height(p.x(), p.y(), 0)), -1e-7)
+              << "ray " << d.transpose() << " below the surface at t = " << t << " before its hit at " << h.range;
+        }
+        // The normal: the height gradient, by central differences on the bilinear surface.
+        const double e = 0.01 * texel;
+        const Eigen::Vector3d& q = h.p_w;
+        const double gx = (static_cast<double>(sampler.height(q.x() + e, q.y(), 0)) -
+                           static_cast<double>(sampler.height(q.x() - e, q.y(), 0))) / (2 * e);
+        const double gy = (static_cast<double>(sampler.height(q.x(), q.y() + e, 0)) -
+                           static_cast<double>(sampler.height(q.x(), q.y() - e, 0))) / (2 * e);
+        const Eigen::Vector3d n = Eigen::Vector3d(-gx, -gy, 1.0).normalized();
+        EXPECT_GT(n.dot(h.n_w), 0.999) << "ray " << d.transpose();  // a cell edge may lie within e
+      }
+  EXPECT_GT(hits, 300);
+  EXPECT_GT(shallow, 100);
 }
 
 TEST(Renderer, BoxesOccludeTheGroundAndShadowsDarkenIt) {

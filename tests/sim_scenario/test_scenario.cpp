@@ -546,6 +546,8 @@ TEST(ScenarioYaml, BadFilesNameFileAndLine) {
   expectError("path:\n  segments:\n    - {kind: spin, distance_m: 1}\n", 3,
               "unknown key 'distance_m'");
   expectError("rig:\n  cameras:\n    - {intrinsics: [1, 2]}\n", 3, "expected 4 numbers");
+  // Keys of earlier versions' march, now gone, are named as such.
+  expectError("render:\n  supersampling: 2\n  march_step_texels: 2\n", 3, "no longer used");
   expectError("- 1\n- 2\n", 0, "map");
   EXPECT_THROW(readScenarioYaml("/nonexistent/scenario.yaml"), IoError);
   EXPECT_THROW(loadScenario("/nonexistent/scenario.yaml"), IoError);

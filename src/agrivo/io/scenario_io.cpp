@@ -453,14 +453,15 @@ class Parser {
   }
 
   void render(const YAML::Node& n, RenderOptions& r) const {
-    checkMap(n, "render",
-             {"supersampling", "threads", "march_step_texels", "march_step_pixels",
-              "refine_iterations"});
+    if (n.IsMap())
+      for (const char* gone : {"march_step_texels", "march_step_pixels", "refine_iterations"})
+        if (n[gone])
+          fail(n[gone], std::string("'") + gone +
+                            "' is no longer used: the height-field march looks at every cell a ray "
+                            "crosses (remove the key)");
+    checkMap(n, "render", {"supersampling", "threads"});
     get(n, "supersampling", r.supersampling);
     get(n, "threads", r.threads);
-    get(n, "march_step_texels", r.march_step_texels);
-    get(n, "march_step_pixels", r.march_step_pixels);
-    get(n, "refine_iterations", r.refine_iterations);
   }
 
   Scenario scenario(const YAML::Node& root, const std::string& default_name) const {
@@ -665,10 +666,7 @@ std::string scenarioToYaml(const Scenario& s) {
     << ", height_m: " << num(p.height_m) << ", min_hz: " << num(p.min_hz)
     << ", max_hz: " << num(p.max_hz) << ", components: " << p.components << "}\n";
   const RenderOptions& r = s.render;
-  o << "render: {supersampling: " << r.supersampling << ", threads: " << r.threads
-    << ", march_step_texels: " << num(r.march_step_texels)
-    << ", march_step_pixels: " << num(r.march_step_pixels)
-    << ", refine_iterations: " << r.refine_iterations << "}\n";
+  o << "render: {supersampling: " << r.supersampling << ", threads: " << r.threads << "}\n";
   return o.str();
 }
 

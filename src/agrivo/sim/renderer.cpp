@@ -53,8 +53,6 @@ bool RenderOptions::Check(std::string* why) const {
   };
   if (supersampling < 1 || supersampling > 8) return fail("supersampling must be in [1, 8]");
   if (threads < 1 || threads > 256) return fail("threads must be in [1, 256]");
-  if (!(march_step_texels > 0.0) || !(march_step_pixels > 0.0)) return fail("march steps must be > 0");
-  if (refine_iterations < 1 || refine_iterations > 64) return fail("refine_iterations must be in [1, 64]");
   return true;
 }
 
@@ -139,8 +137,9 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
         if (ground.isFlat()) {
           t1[k] = best[k];
         } else {
-          t0[k] = std::max(0.0, (ground.maxHeight() - o.z()) / d.z());
-          t1[k] = std::min(best[k], (ground.minHeight() - o.z()) / d.z());
+          const double inv_dz = 1.0 / d.z();
+          t0[k] = std::max(0.0, (ground.maxHeight() - o.z()) * inv_dz);
+          t1[k] = std::min(best[k], (ground.minHeight() - o.z()) * inv_dz);
         }
       }
     }
@@ -316,7 +315,7 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
 
   // Pixels are cast in groups whose sub-sample rays march together (castRays).
   const int nss = ss * ss;
-  const int group = std::max(1, 16 / nss);
+  const int group = std::max(1, 64 / nss);
   std::vector<Eigen::Vector3d> dirs(static_cast<std::size_t>(group * nss));
   std::vector<double> angles(dirs.size());
   std::vector<RayHit> hits(dirs.size());

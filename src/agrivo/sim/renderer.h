@@ -21,13 +21,6 @@ namespace agrivo::sim {
 struct RenderOptions {
   int supersampling = 2;        ///< sub-samples per pixel along each axis (2: 2x2 = 4)
   int threads = 1;              ///< threads for one frame (rows split between them)
-  /// Height-field ray march: steps of march_step_texels texels of the level sampled ...
-  /// (the crossing with the bilinear cell at each step's end is solved exactly)
-  double march_step_texels = 2.0;
-  double march_step_pixels = 0.5;  ///< ... or by this many pixel footprints, whichever is larger
-  /// False-position rounds, each solved exactly in its cell, after a step's cell starts below
-  /// the surface (usually one suffices); past them the bracket's end is taken.
-  int refine_iterations = 3;
   bool Check(std::string* why) const;
 };
 

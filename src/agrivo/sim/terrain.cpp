@@ -227,7 +227,7 @@ struct MarchState {
   int checked_level;  // level of checked_tile
   int guard;
   const void* checked_tile;  // the tile whose maximum was looked at last
-  double dx, dy;             // direction (x, y); d.z is in dz
+  double dx, dy, inv_dx, inv_dy;  // direction (x, y) and 1 / each (0 if ~0); d.z is in dz
   double dz, inv_dz, t, t1, pixel_angle;
   // The ray in grid coordinates of `level`: g(t) = g0 + t * dg, cell (i, j) = [i, i+1) x [j, j+1).
   double gx0, gy0, du, dw, inv_du, inv_dw, nudge;
@@ -259,13 +259,13 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
   const int nb = n / kBlock;
   const std::int64_t mask = n - 1;
   // Where the ray leaves [lo, lo + width) along one axis (+inf if parallel to it).
-  auto leaveAt = [](double g0, double dg, double inv_dg, std::int64_t lo, int width) {
-    if (dg > 0.0) return (static_cast<double>(lo + width) - g0) * inv_dg;
-    if (dg < 0.0) return (static_cast<double>(lo) - g0) * inv_dg;
+  auto leaveAt = [](double g0, double inv_dg, std::int64_t lo, int width) {
+    if (inv_dg > 0.0) return (static_cast<double>(lo + width) - g0) * inv_dg;
+    if (inv_dg < 0.0) return (static_cast<double>(lo) - g0) * inv_dg;
     return kInf;
   };
 
-  constexpr int kPacket = 16;
+  constexpr int kPacket = 64;
   MarchState st[kPacket];
   int active[kPacket];
   for (int base = 0; base < count; base += kPacket) {
@@ -289,6 +289,10 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
       s.guard = 0;
       s.dx = d.x();
       s.dy = d.y();
+      s.inv_dx = std::fabs(d.x()) > 1e-300 ? 1.0 / d.x() : 0.0;
+      s.inv_dy = std::fabs(d.y()) > 1e-300 ? 1.0 / d.y() : 0.0;
+      s.si = d.x() > 0.0 ? 1 : -1;
+      s.sj = d.y() > 0.0 ? 1 : -1;
       s.dz = d.z();
       s.inv_dz = 1.0 / d.z();
       s.t = t0;
@@ -301,45 +305,53 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
     // the crossing of its cells (kCell), or ends the march (kDone).
     auto walk = [&](MarchState& s) {
       for (; s.t < s.t1 && s.guard < (1 << 22); ++s.guard) {
-        const double t = s.t;
+        double t = s.t;
         const int l = static_cast<int>(levelFor(t * s.pixel_angle));  // >= 0: truncation is floor
         if (l != s.level) {
           s.level = l;
           const double inv = inv_texel_[static_cast<std::size_t>(l)];
+          const double texel = texel_[static_cast<std::size_t>(l)];
           s.gx0 = o.x() * inv - 0.5;
           s.gy0 = o.y() * inv - 0.5;
           s.du = s.dx * inv;
           s.dw = s.dy * inv;
-          s.inv_du = std::fabs(s.du) > 1e-300 ? 1.0 / s.du : 0.0;
-          s.inv_dw = std::fabs(s.dw) > 1e-300 ? 1.0 / s.dw : 0.0;
+          s.inv_du = s.inv_dx * texel;  // 0 where the ray is parallel to the axis
+          s.inv_dw = s.inv_dy * texel;
           s.step_x = s.inv_du != 0.0 ? std::fabs(s.inv_du) : kInf;
           s.step_y = s.inv_dw != 0.0 ? std::fabs(s.inv_dw) : kInf;
-          s.si = s.du > 0.0 ? 1 : -1;
-          s.sj = s.dw > 0.0 ? 1 : -1;
-          // A step of 1e-4 cell past a boundary, so that the next lookup lands beyond it.
-          s.nudge = 1e-4 / std::max(std::fabs(s.du) + std::fabs(s.dw), 1e-12);
+          // A step of 1e-4 cell past a boundary along the faster axis, so that the next
+          // lookup lands beyond it.
+          s.nudge = 1e-4 * std::min(s.step_x, s.step_y);
         }
-        const std::int64_t gi = floorTexel(s.gx0 + t * s.du), gj = floorTexel(s.gy0 + t * s.dw);
+        std::int64_t gi = floorTexel(s.gx0 + t * s.du), gj = floorTexel(s.gy0 + t * s.dw);
         const Tile& tile = fetch(s.level, gi >> shift_, gj >> shift_);
         const std::int64_t ti0 = gi & ~mask, tj0 = gj & ~mask;  // the tile's first cell
-        const double z = oz + t * s.dz;
+        double z = oz + t * s.dz;
         if (&tile != s.checked_tile || s.level != s.checked_level) {
           s.checked_tile = &tile;
           s.checked_level = s.level;
           if (z > static_cast<double>(tile.max_height)) {
             const double t_tile =
-                std::min(leaveAt(s.gx0, s.du, s.inv_du, ti0, n), leaveAt(s.gy0, s.dw, s.inv_dw, tj0, n));
+                std::min(leaveAt(s.gx0, s.inv_du, ti0, n), leaveAt(s.gy0, s.inv_dw, tj0, n));
             const double t_below = (static_cast<double>(tile.max_height) - oz) * s.inv_dz;
-            s.t = t_below >= t_tile ? t_tile + s.nudge : t_below;
-            continue;
+            if (t_below >= t_tile) {  // above the whole tile
+              s.t = t_tile + s.nudge;
+              continue;
+            }
+            // Down to the tile's maximum, inside the tile (the level is kept: at most a
+            // fraction of a level finer than the footprint there).
+            t = s.t = t_below;
+            z = static_cast<double>(tile.max_height);
+            gi = std::clamp(floorTexel(s.gx0 + t * s.du), ti0, ti0 + n - 1);
+            gj = std::clamp(floorTexel(s.gy0 + t * s.dw), tj0, tj0 + n - 1);
           }
         }
         const int li = static_cast<int>(gi - ti0), lj = static_cast<int>(gj - tj0);
         const int bi = li & ~(kBlock - 1), bj = lj & ~(kBlock - 1);
         const double bmax =
             static_cast<double>(tile.block_max[static_cast<std::size_t>(bj / kBlock) * nb + bi / kBlock]);
-        const double t_leave = std::min({s.t1, leaveAt(s.gx0, s.du, s.inv_du, ti0 + bi, kBlock),
-                                         leaveAt(s.gy0, s.dw, s.inv_dw, tj0 + bj, kBlock)});
+        const double t_leave = std::min({s.t1, leaveAt(s.gx0, s.inv_du, ti0 + bi, kBlock),
+                                         leaveAt(s.gy0, s.inv_dw, tj0 + bj, kBlock)});
         double ta = t;
         if (z > bmax) {
           const double t_below = (bmax - oz) * s.inv_dz;
@@ -361,8 +373,8 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
         s.h = tile.height.data();
         s.t_leave = t_leave;
         s.ta = ta;
-        s.tx = s.du != 0.0 ? (static_cast<double>(ti0 + ci + (s.du > 0.0 ? 1 : 0)) - s.gx0) * s.inv_du : kInf;
-        s.ty = s.dw != 0.0 ? (static_cast<double>(tj0 + cj + (s.dw > 0.0 ? 1 : 0)) - s.gy0) * s.inv_dw : kInf;
+        s.tx = s.inv_du != 0.0 ? (static_cast<double>(ti0 + ci + (s.si > 0 ? 1 : 0)) - s.gx0) * s.inv_du : kInf;
+        s.ty = s.inv_dw != 0.0 ? (static_cast<double>(tj0 + cj + (s.sj > 0 ? 1 : 0)) - s.gy0) * s.inv_dw : kInf;
         s.mode = MarchState::kCell;
         return;
       }
@@ -399,17 +411,18 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
         }
       }
       if (tb < s.t_leave) {
+        // To the next cell along x or y (without a branch: which comes first is a coin toss
+        // for a diagonal ray).
         s.ta = tb;
-        if (s.tx <= s.ty) {
-          s.ci += s.si;
-          s.tx += s.step_x;
-          if (s.ci >= s.bi && s.ci < s.bi + kBlock) return;
-        } else {
-          s.cj += s.sj;
-          s.ty += s.step_y;
-          if (s.cj >= s.bj && s.cj < s.bj + kBlock) return;
-        }
-        // (rounding at the block's edge: leave it)
+        const bool along_x = s.tx <= s.ty;
+        s.ci += along_x ? s.si : 0;
+        s.cj += along_x ? 0 : s.sj;
+        s.tx += along_x ? s.step_x : 0.0;
+        s.ty += along_x ? 0.0 : s.step_y;
+        // Still inside the block (leaving it otherwise: rounding at its edge).
+        if (static_cast<unsigned>(s.ci - s.bi) < static_cast<unsigned>(kBlock) &&
+            static_cast<unsigned>(s.cj - s.bj) < static_cast<unsigned>(kBlock))
+          return;
       }
       s.t = s.t_leave + s.nudge;
       ++s.guard;
