@@ -214,10 +214,6 @@ double firstRoot(double f0, double f1, double f2, double len) {
   return tau;
 }
 
-}  // namespace
-
-namespace {
-
 // One ray's march in Terrain::Sampler::firstHits: walking blocks (kWalk) or crossing the
 // cells of one block (kCell).
 struct MarchState {
