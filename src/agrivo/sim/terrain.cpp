@@ -222,7 +222,7 @@ struct MarchState {
   int level;          // level of the grid below (-1: none yet)
   int checked_level;  // level of checked_tile
   int guard;
-  const void* checked_tile;  // the tile whose maximum was looked at last
+  const Terrain::Tile* checked_tile;  // the tile whose maximum was looked at last
   double dx, dy, inv_dx, inv_dy;  // direction (x, y) and 1 / each (0 if ~0); d.z is in dz
   double dz, inv_dz, t, t1, pixel_angle;
   // The ray in grid coordinates of `level`: g(t) = g0 + t * dg, cell (i, j) = [i, i+1) x [j, j+1).
@@ -439,19 +439,6 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
       n_active = still;
     }
   }
-}
-
-Eigen::Vector3d Terrain::Sampler::normal(double x, double y, double scale_m) {
-  if (terrain_.isFlat()) return Eigen::Vector3d::UnitZ();
-  const int level = static_cast<int>(levelFor(scale_m));  // >= 0: truncation is floor
-  // Gradient of the bilinear surface at (x, y): one cell, four texels.
-  Cell c;
-  heightCell(level, x, y, &c);
-  const double inv = inv_texel_[static_cast<std::size_t>(level)];
-  const double v00 = c.v00, v10 = c.v10, v01 = c.v01, v11 = c.v11;
-  const double dzdx = ((v10 - v00) * (1.0 - c.w) + (v11 - v01) * c.w) * inv;
-  const double dzdy = ((v01 - v00) * (1.0 - c.u) + (v11 - v10) * c.u) * inv;
-  return Eigen::Vector3d(-dzdx, -dzdy, 1.0).normalized();
 }
 
 }  // namespace agrivo::sim

@@ -103,9 +103,6 @@ class Terrain {
     float albedo(double x, double y, const Lod& lod);
     /// Height (m) by bilinear interpolation at a level (0 = finest).
     float height(double x, double y, int level = 0);
-    /// Unit surface normal (world, z up) from the height gradient of the bilinear cell
-    /// around (x, y) at the level matching scale_m (m).
-    Eigen::Vector3d normal(double x, double y, double scale_m);
     /// The bilinear cell of a level holding (x, y): its corner heights (v10 is the corner
     /// one texel along x, v01 along y) and where (x, y) lies in it (u, w in [0, 1)).
     struct Cell {
@@ -115,17 +112,18 @@ class Terrain {
     void heightCell(int level, double x, double y, Cell* cell);
     /// Level whose texel best matches a footprint (fractional).
     double levelFor(double footprint_m) const;
-    /// First crossing of the ray o + t d (d.z < 0) with the height field for t in [t0, t1). The ray is walked through the tiles and the blocks
-    /// of kBlock x kBlock cells of the level matching the footprint t * pixel_angle at each
-    /// block's entry (a tile or block whose maximum the ray passes above is skipped whole);
-    /// inside a block every bilinear cell the ray crosses is looked at, and the crossing with
-    /// its surface, a quadratic in t, is solved exactly. A flat terrain is its plane.
-    /// Where the ray met the surface: its parameter and the surface's height gradient there
+    /// Where a ray met the surface: its parameter and the surface's height gradient there
     /// (of the cell hit, so the normal belongs to the surface the ray met).
     struct SurfaceHit {
       double t = -1.0;                ///< ray parameter (m); < 0: no crossing
       double dzdx = 0.0, dzdy = 0.0;  ///< height gradient (m/m)
     };
+    /// First crossing of the ray o + t d (d.z < 0) with the height field for t in [t0, t1).
+    /// The ray is walked through the tiles and the blocks of kBlock x kBlock cells of the
+    /// level matching the footprint t * pixel_angle at each block's entry (a tile or block
+    /// whose maximum the ray passes above is skipped whole); inside a block every bilinear
+    /// cell the ray crosses is looked at, and the crossing with its surface, a quadratic in t,
+    /// is solved exactly. A flat terrain is its plane.
     SurfaceHit firstHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t0, double t1,
                         double pixel_angle);
     /// firstHit for count rays from o (ray k: direction dirs[k], range [t0s[k], t1s[k]),
