@@ -68,6 +68,9 @@ BENCHMARK_CAPTURE(BM_Flat, soil, "soil")->ArgsProduct({{kDown, kMono}, {1}})->Un
 BENCHMARK_CAPTURE(BM_Flat, sugar_beet_weeds_uneven, "sugar_beet_weeds_uneven")
     ->ArgsProduct({{kDown}, {1, 2}})->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Flat, sugar_beet, "sugar_beet")->ArgsProduct({{kMono}, {1}})->Unit(benchmark::kMillisecond);
+// Seed 000's sand (ripples) and gravel (stones) floors seen by its tilted camera.
+BENCHMARK_CAPTURE(BM_Flat, sand, "sand")->ArgsProduct({{kMono}, {1}})->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Flat, gravel, "gravel")->ArgsProduct({{kMono}, {1}})->Unit(benchmark::kMillisecond);
 // Height fields with the camera standing still: the ray march and shading alone, without the
 // tiles generated as new ground comes into view.
 void BM_Static(benchmark::State& s, const char* name) {

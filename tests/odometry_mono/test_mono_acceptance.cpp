@@ -54,11 +54,10 @@ TEST(MonoAcceptance, StraightConcrete152) { check({"mono-straight-concrete-1.52m
 // lowest plane; last measured 0.039 % (0.02-0.20 % over scenario seeds 1-4).
 TEST(MonoAcceptance, Aisle3m) { check({"mono-aisle-3m", 0.5, -1}); }
 
-// Sand and gravel render with relief at ~1.2-1.6 s per frame on one core (170-230 s for the
-// 139 frames), beyond the suite's time budget: run them with --gtest_also_run_disabled_tests
-// or bench/eval_mono_ground (last measured: sand 0.120 %, gravel 0.115 %).
-TEST(MonoAcceptance, DISABLED_StraightSand152) { check({"mono-straight-sand-1.52m", 0.3, -1}); }
-TEST(MonoAcceptance, DISABLED_StraightGravel152) { check({"mono-straight-gravel-1.52m", 0.3, -1}); }
+// Sand (ripples) and gravel (stones) are height fields: their 139 frames render in 15-20 s on
+// 2 threads. Last measured: sand 0.131 %, gravel 0.108 %.
+TEST(MonoAcceptance, StraightSand152) { check({"mono-straight-sand-1.52m", 0.3, -1}); }
+TEST(MonoAcceptance, StraightGravel152) { check({"mono-straight-gravel-1.52m", 0.3, -1}); }
 
 }  // namespace
 }  // namespace agrivo

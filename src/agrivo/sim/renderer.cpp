@@ -108,7 +108,7 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
   const Scene& sc = *scene_;
   const Terrain& ground = *sc.ground;
   constexpr int kChunk = 64;
-  double t0[kChunk], t1[kChunk], best[kChunk];
+  double t0[kChunk], t1[kChunk], best[kChunk], footprint_angle[kChunk];
   Terrain::Sampler::SurfaceHit g[kChunk];
   for (int base = 0; base < n; base += kChunk) {
     const int m = std::min(kChunk, n - base);
@@ -131,6 +131,10 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
       }
       // The ground, between the heights of its highest and lowest points (an empty range
       // for rays that do not descend).
+      // Its relief is marched at the level of the footprint the texture gets on flat ground
+      // (see shade in renderRows): a sub-sample seen at incidence cos i covers t * angle /
+      // sqrt(cos i) on a side, and relief finer than that is not resolved by it either.
+      footprint_angle[k] = pixel_angles[base + k] / std::sqrt(std::max(-d.z(), 1e-3));
       t0[k] = 0.0;
       t1[k] = -1.0;
       if (d.z() < -1e-12) {
@@ -143,7 +147,7 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
         }
       }
     }
-    sampler.firstHits(o, dirs + base, m, t0, t1, pixel_angles + base, g);
+    sampler.firstHits(o, dirs + base, m, t0, t1, footprint_angle, g);
     for (int k = 0; k < m; ++k) {
       RayHit& hit = hits[base + k];
       if (g[k].t > 0.0 && g[k].t < best[k]) {

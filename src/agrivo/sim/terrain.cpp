@@ -219,19 +219,30 @@ double firstRoot(double f0, double f1, double f2, double len) {
 struct MarchState {
   enum Mode : int { kWalk, kCell, kDone };
   int mode;
-  int level;          // level of the grid below (-1: none yet)
-  int checked_level;  // level of checked_tile
+  int level;  // level of the grid below (-1: none yet)
   int guard;
-  const Terrain::Tile* checked_tile;  // the tile whose maximum was looked at last
   double dx, dy, inv_dx, inv_dy;  // direction (x, y) and 1 / each (0 if ~0); d.z is in dz
   double dz, inv_dz, t, t1, pixel_angle;
+  double t_level_up;  // from here on the footprint may ask for a coarser level
   // The ray in grid coordinates of `level`: g(t) = g0 + t * dg, cell (i, j) = [i, i+1) x [j, j+1).
   double gx0, gy0, du, dw, inv_du, inv_dw, nudge;
-  // The block being crossed: its tile's first cell (ti0, tj0), its first cell (bi, bj) and
-  // the current cell (ci, cj) in the tile, where the ray leaves the block, the next cell
-  // boundaries along x and y, and where the ray entered the current cell.
+  // inf_x: +inf where the ray is parallel to the x axis (it never crosses a boundary along
+  // x), else 0, added to each crossing time; up_x: 1 where the ray goes towards +x (it leaves
+  // a cell through its upper boundary), else 0. The same along y.
+  double inf_x, inf_y;
+  int up_x, up_y;
+  // The tile walked over: its first cell (ti0, tj0); the block the ray is in (bx, by within
+  // the tile), where the ray crosses the next block boundary along x and y (tbx, tby) and the
+  // step of those per block (dtbx, dtby).
+  const Terrain::Tile* tile;
   std::int64_t ti0, tj0;
-  int bi, bj, ci, cj, si, sj;
+  double px0, py0;  // gx0 - ti0, gy0 - tj0: the ray's grid coordinates from the tile's first cell
+  int bx, by, si, sj;
+  double tbx, tby, dtbx, dtby;
+  // The cells of the block being crossed: the current cell (ci, cj) in the tile, where the
+  // ray leaves the block, the next cell boundaries along x and y, their steps, and where the
+  // ray entered the current cell.
+  int ci, cj;
   const float* h;
   double t_leave, tx, ty, step_x, step_y, ta;
 };
@@ -280,8 +291,7 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
       }
       MarchState& s = st[r];
       s.mode = MarchState::kWalk;
-      s.level = s.checked_level = -1;
-      s.checked_tile = nullptr;
+      s.level = -1;
       s.guard = 0;
       s.dx = d.x();
       s.dy = d.y();
@@ -289,6 +299,10 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
       s.inv_dy = std::fabs(d.y()) > 1e-300 ? 1.0 / d.y() : 0.0;
       s.si = d.x() > 0.0 ? 1 : -1;
       s.sj = d.y() > 0.0 ? 1 : -1;
+      s.up_x = d.x() > 0.0 ? 1 : 0;
+      s.up_y = d.y() > 0.0 ? 1 : 0;
+      s.inf_x = s.inv_dx != 0.0 ? 0.0 : kInf;
+      s.inf_y = s.inv_dy != 0.0 ? 0.0 : kInf;
       s.dz = d.z();
       s.inv_dz = 1.0 / d.z();
       s.t = t0;
@@ -297,9 +311,10 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
       active[n_active++] = r;
     }
 
-    // Walks from s.t through tiles and blocks until a block may hold the surface; sets up
-    // the crossing of its cells (kCell), or ends the march (kDone).
-    auto walk = [&](MarchState& s) {
+    // Places the ray at s.t: its level (the footprint's there), its tile (tiles it passes above
+    // are skipped whole, and the ray is brought down to its tile's maximum) and its block.
+    // False when the march ends.
+    auto locate = [&](MarchState& s) {
       for (; s.t < s.t1 && s.guard < (1 << 22); ++s.guard) {
         double t = s.t;
         const int l = static_cast<int>(levelFor(t * s.pixel_angle));  // >= 0: truncation is floor
@@ -315,64 +330,86 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
           s.inv_dw = s.inv_dy * texel;
           s.step_x = s.inv_du != 0.0 ? std::fabs(s.inv_du) : kInf;
           s.step_y = s.inv_dw != 0.0 ? std::fabs(s.inv_dw) : kInf;
+          s.dtbx = kBlock * s.step_x;
+          s.dtby = kBlock * s.step_y;
           // A step of 1e-4 cell past a boundary along the faster axis, so that the next
           // lookup lands beyond it.
           s.nudge = 1e-4 * std::min(s.step_x, s.step_y);
+          // levelFor is exact at powers of two: the next level starts at a footprint of its
+          // texel (looked at again from there).
+          s.t_level_up = l + 1 < terrain_.options_.levels && s.pixel_angle > 0.0
+                             ? texel_[static_cast<std::size_t>(l + 1)] / s.pixel_angle
+                             : kInf;
         }
         std::int64_t gi = floorTexel(s.gx0 + t * s.du), gj = floorTexel(s.gy0 + t * s.dw);
         const Tile& tile = fetch(s.level, gi >> shift_, gj >> shift_);
         const std::int64_t ti0 = gi & ~mask, tj0 = gj & ~mask;  // the tile's first cell
-        double z = oz + t * s.dz;
-        if (&tile != s.checked_tile || s.level != s.checked_level) {
-          s.checked_tile = &tile;
-          s.checked_level = s.level;
-          if (z > static_cast<double>(tile.max_height)) {
-            const double t_tile =
-                std::min(leaveAt(s.gx0, s.inv_du, ti0, n), leaveAt(s.gy0, s.inv_dw, tj0, n));
-            const double t_below = (static_cast<double>(tile.max_height) - oz) * s.inv_dz;
-            if (t_below >= t_tile) {  // above the whole tile
-              s.t = t_tile + s.nudge;
-              continue;
-            }
-            // Down to the tile's maximum, inside the tile (the level is kept: at most a
-            // fraction of a level finer than the footprint there).
-            t = s.t = t_below;
-            z = static_cast<double>(tile.max_height);
-            gi = std::clamp(floorTexel(s.gx0 + t * s.du), ti0, ti0 + n - 1);
-            gj = std::clamp(floorTexel(s.gy0 + t * s.dw), tj0, tj0 + n - 1);
-          }
-        }
-        const int li = static_cast<int>(gi - ti0), lj = static_cast<int>(gj - tj0);
-        const int bi = li & ~(kBlock - 1), bj = lj & ~(kBlock - 1);
-        const double bmax =
-            static_cast<double>(tile.block_max[static_cast<std::size_t>(bj / kBlock) * nb + bi / kBlock]);
-        const double t_leave = std::min({s.t1, leaveAt(s.gx0, s.inv_du, ti0 + bi, kBlock),
-                                         leaveAt(s.gy0, s.inv_dw, tj0 + bj, kBlock)});
-        double ta = t;
-        if (z > bmax) {
-          const double t_below = (bmax - oz) * s.inv_dz;
-          if (t_below >= t_leave) {  // above everything in this block
-            s.t = t_leave + s.nudge;
+        const double z = oz + t * s.dz;
+        if (z > static_cast<double>(tile.max_height)) {
+          const double t_tile = std::min(leaveAt(s.gx0, s.inv_du, ti0, n), leaveAt(s.gy0, s.inv_dw, tj0, n));
+          const double t_below = (static_cast<double>(tile.max_height) - oz) * s.inv_dz;
+          if (t_below >= t_tile) {  // above the whole tile
+            s.t = t_tile + s.nudge;
             continue;
           }
-          ta = t_below;
+          // Down to the tile's maximum, inside the tile (the level is kept: at most a
+          // fraction of a level finer than the footprint there).
+          t = s.t = t_below;
+          gi = std::clamp(floorTexel(s.gx0 + t * s.du), ti0, ti0 + n - 1);
+          gj = std::clamp(floorTexel(s.gy0 + t * s.dw), tj0, tj0 + n - 1);
         }
-        // Cross every cell of the block the ray meets from ta, in order (a 2D DDA).
-        const int ci = std::clamp(static_cast<int>(floorTexel(s.gx0 + ta * s.du) - ti0), bi, bi + kBlock - 1);
-        const int cj = std::clamp(static_cast<int>(floorTexel(s.gy0 + ta * s.dw) - tj0), bj, bj + kBlock - 1);
+        s.tile = &tile;
         s.ti0 = ti0;
         s.tj0 = tj0;
-        s.bi = bi;
-        s.bj = bj;
-        s.ci = ci;
-        s.cj = cj;
-        s.h = tile.height.data();
-        s.t_leave = t_leave;
-        s.ta = ta;
-        s.tx = s.inv_du != 0.0 ? (static_cast<double>(ti0 + ci + (s.si > 0 ? 1 : 0)) - s.gx0) * s.inv_du : kInf;
-        s.ty = s.inv_dw != 0.0 ? (static_cast<double>(tj0 + cj + (s.sj > 0 ? 1 : 0)) - s.gy0) * s.inv_dw : kInf;
-        s.mode = MarchState::kCell;
-        return;
+        s.px0 = s.gx0 - static_cast<double>(ti0);
+        s.py0 = s.gy0 - static_cast<double>(tj0);
+        s.bx = static_cast<int>(gi - ti0) / kBlock;
+        s.by = static_cast<int>(gj - tj0) / kBlock;
+        s.tbx = (static_cast<double>((s.bx + s.up_x) * kBlock) - s.px0) * s.inv_du + s.inf_x;
+        s.tby = (static_cast<double>((s.by + s.up_y) * kBlock) - s.py0) * s.inv_dw + s.inf_y;
+        return true;
+      }
+      return false;
+    };
+    // Walks from s.t (in the block s.bx, s.by) over the blocks whose maximum the ray passes
+    // above, block to block along the ray (a 2D DDA over blocks), until a block may hold the
+    // surface: sets up the crossing of its cells (kCell), or ends the march (kDone).
+    auto walk = [&](MarchState& s) {
+      for (; s.guard < (1 << 22); ++s.guard) {
+        const double t_exit = std::min(s.tbx, s.tby);
+        const double t_leave = std::min(t_exit, s.t1);
+        const double bmax = static_cast<double>(s.tile->block_max[static_cast<std::size_t>(s.by) * nb + s.bx]);
+        if (oz + t_leave * s.dz <= bmax) {
+          // Cross every cell of the block the ray meets from ta, in order (a 2D DDA).
+          const double ta = std::max(s.t, (bmax - oz) * s.inv_dz);
+          const int bi = s.bx * kBlock, bj = s.by * kBlock;
+          // (Truncation is the floor here: only a rounding error can make the coordinate negative.)
+          const int ci = std::clamp(static_cast<int>(s.px0 + ta * s.du), bi, bi + kBlock - 1);
+          const int cj = std::clamp(static_cast<int>(s.py0 + ta * s.dw), bj, bj + kBlock - 1);
+          s.ci = ci;
+          s.cj = cj;
+          s.h = s.tile->height.data();
+          s.t_leave = t_leave;
+          s.ta = ta;
+          s.tx = (static_cast<double>(ci + s.up_x) - s.px0) * s.inv_du + s.inf_x;
+          s.ty = (static_cast<double>(cj + s.up_y) - s.py0) * s.inv_dw + s.inf_y;
+          s.mode = MarchState::kCell;
+          return;
+        }
+        // Above everything in this block: on to the next.
+        if (!(t_exit < s.t1)) break;
+        s.t = t_exit;
+        const bool along_x = s.tbx <= s.tby;
+        s.bx += along_x ? s.si : 0;
+        s.by += along_x ? 0 : s.sj;
+        s.tbx += along_x ? s.dtbx : 0.0;
+        s.tby += along_x ? 0.0 : s.dtby;
+        if (static_cast<unsigned>(s.bx) >= static_cast<unsigned>(nb) ||
+            static_cast<unsigned>(s.by) >= static_cast<unsigned>(nb) || !(t_exit < s.t_level_up)) {
+          // Into another tile, or far enough for a coarser level.
+          s.t = t_exit + s.nudge;
+          if (!locate(s)) break;
+        }
       }
       s.mode = MarchState::kDone;
     };
@@ -386,8 +423,8 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
       const double cmax = static_cast<double>(std::max(std::max(v00, v10), std::max(v01, v11)));
       if (oz + tb * s.dz <= cmax) {
         // z - h over the cell, h = v00 + e10 u + e01 w + k u w, as a quadratic in tau = t - ta.
-        const double ua = s.gx0 + ta * s.du - static_cast<double>(s.ti0 + s.ci);
-        const double wa = s.gy0 + ta * s.dw - static_cast<double>(s.tj0 + s.cj);
+        const double ua = s.px0 + ta * s.du - static_cast<double>(s.ci);
+        const double wa = s.py0 + ta * s.dw - static_cast<double>(s.cj);
         const double e10 = static_cast<double>(v10) - static_cast<double>(v00);
         const double e01 = static_cast<double>(v01) - static_cast<double>(v00);
         const double k = static_cast<double>(v00) - static_cast<double>(v10) - static_cast<double>(v01) +
@@ -416,16 +453,41 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
         s.tx += along_x ? s.step_x : 0.0;
         s.ty += along_x ? 0.0 : s.step_y;
         // Still inside the block (leaving it otherwise: rounding at its edge).
-        if (static_cast<unsigned>(s.ci - s.bi) < static_cast<unsigned>(kBlock) &&
-            static_cast<unsigned>(s.cj - s.bj) < static_cast<unsigned>(kBlock))
+        if (static_cast<unsigned>(s.ci - s.bx * kBlock) < static_cast<unsigned>(kBlock) &&
+            static_cast<unsigned>(s.cj - s.by * kBlock) < static_cast<unsigned>(kBlock))
           return;
       }
-      s.t = s.t_leave + s.nudge;
+      // Out of the block: on along the blocks from where the ray leaves it.
       ++s.guard;
+      if (!(s.t_leave < s.t1)) {
+        s.mode = MarchState::kDone;
+        return;
+      }
+      const double t_exit = s.t_leave;
+      s.t = t_exit;
+      const bool along_x = s.tbx <= s.tby;
+      s.bx += along_x ? s.si : 0;
+      s.by += along_x ? 0 : s.sj;
+      s.tbx += along_x ? s.dtbx : 0.0;
+      s.tby += along_x ? 0.0 : s.dtby;
+      if (static_cast<unsigned>(s.bx) >= static_cast<unsigned>(nb) ||
+          static_cast<unsigned>(s.by) >= static_cast<unsigned>(nb) || !(t_exit < s.t_level_up)) {
+        s.t = t_exit + s.nudge;
+        if (!locate(s)) {
+          s.mode = MarchState::kDone;
+          return;
+        }
+      }
       walk(s);
     };
 
-    for (int i = 0; i < n_active; ++i) walk(st[active[i]]);
+    for (int i = 0; i < n_active; ++i) {
+      MarchState& s = st[active[i]];
+      if (locate(s))
+        walk(s);
+      else
+        s.mode = MarchState::kDone;
+    }
     // Round by round, each ray still marching takes one step: the rays' dependent chains
     // (address arithmetic, loads, the cell test) then overlap instead of adding up.
     while (n_active > 0) {

@@ -119,11 +119,11 @@ class Terrain {
       double dzdx = 0.0, dzdy = 0.0;  ///< height gradient (m/m)
     };
     /// First crossing of the ray o + t d (d.z < 0) with the height field for t in [t0, t1).
-    /// The ray is walked through the tiles and the blocks of kBlock x kBlock cells of the
-    /// level matching the footprint t * pixel_angle at each block's entry (a tile or block
-    /// whose maximum the ray passes above is skipped whole); inside a block every bilinear
-    /// cell the ray crosses is looked at, and the crossing with its surface, a quadratic in t,
-    /// is solved exactly. A flat terrain is its plane.
+    /// The ray is walked through the tiles and, block to block (a 2D DDA), through the blocks
+    /// of kBlock x kBlock cells of the level matching the footprint t * pixel_angle at each
+    /// block's entry; a tile or block whose maximum the ray passes above is skipped whole.
+    /// Inside a block every bilinear cell the ray crosses is looked at, and the crossing with
+    /// its surface, a quadratic in t, is solved exactly. A flat terrain is its plane.
     SurfaceHit firstHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t0, double t1,
                         double pixel_angle);
     /// firstHit for count rays from o (ray k: direction dirs[k], range [t0s[k], t1s[k]),
