@@ -371,6 +371,23 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
       }
       return false;
     };
+    // Moves the ray from its block into the next one along it, which it enters at t_exit,
+    // placing it again (locate) where that is in another tile or the footprint asks for a
+    // coarser level. False when the march ends.
+    auto nextBlock = [&](MarchState& s, double t_exit) {
+      if (!(t_exit < s.t1)) return false;
+      s.t = t_exit;
+      const bool along_x = s.tbx <= s.tby;
+      s.bx += along_x ? s.si : 0;
+      s.by += along_x ? 0 : s.sj;
+      s.tbx += along_x ? s.dtbx : 0.0;
+      s.tby += along_x ? 0.0 : s.dtby;
+      if (static_cast<unsigned>(s.bx) < static_cast<unsigned>(nb) &&
+          static_cast<unsigned>(s.by) < static_cast<unsigned>(nb) && t_exit < s.t_level_up)
+        return true;
+      s.t = t_exit + s.nudge;
+      return locate(s);
+    };
     // Walks from s.t (in the block s.bx, s.by) over the blocks whose maximum the ray passes
     // above, block to block along the ray (a 2D DDA over blocks), until a block may hold the
     // surface: sets up the crossing of its cells (kCell), or ends the march (kDone).
@@ -397,19 +414,7 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
           return;
         }
         // Above everything in this block: on to the next.
-        if (!(t_exit < s.t1)) break;
-        s.t = t_exit;
-        const bool along_x = s.tbx <= s.tby;
-        s.bx += along_x ? s.si : 0;
-        s.by += along_x ? 0 : s.sj;
-        s.tbx += along_x ? s.dtbx : 0.0;
-        s.tby += along_x ? 0.0 : s.dtby;
-        if (static_cast<unsigned>(s.bx) >= static_cast<unsigned>(nb) ||
-            static_cast<unsigned>(s.by) >= static_cast<unsigned>(nb) || !(t_exit < s.t_level_up)) {
-          // Into another tile, or far enough for a coarser level.
-          s.t = t_exit + s.nudge;
-          if (!locate(s)) break;
-        }
+        if (!nextBlock(s, t_exit)) break;
       }
       s.mode = MarchState::kDone;
     };
@@ -457,28 +462,13 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
             static_cast<unsigned>(s.cj - s.by * kBlock) < static_cast<unsigned>(kBlock))
           return;
       }
-      // Out of the block: on along the blocks from where the ray leaves it.
+      // Out of the block (t_leave is its exit unless the range ends inside it): on along the
+      // blocks from there.
       ++s.guard;
-      if (!(s.t_leave < s.t1)) {
+      if (nextBlock(s, s.t_leave))
+        walk(s);
+      else
         s.mode = MarchState::kDone;
-        return;
-      }
-      const double t_exit = s.t_leave;
-      s.t = t_exit;
-      const bool along_x = s.tbx <= s.tby;
-      s.bx += along_x ? s.si : 0;
-      s.by += along_x ? 0 : s.sj;
-      s.tbx += along_x ? s.dtbx : 0.0;
-      s.tby += along_x ? 0.0 : s.dtby;
-      if (static_cast<unsigned>(s.bx) >= static_cast<unsigned>(nb) ||
-          static_cast<unsigned>(s.by) >= static_cast<unsigned>(nb) || !(t_exit < s.t_level_up)) {
-        s.t = t_exit + s.nudge;
-        if (!locate(s)) {
-          s.mode = MarchState::kDone;
-          return;
-        }
-      }
-      walk(s);
     };
 
     for (int i = 0; i < n_active; ++i) {
