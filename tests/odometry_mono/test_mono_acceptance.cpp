@@ -54,8 +54,8 @@ TEST(MonoAcceptance, StraightConcrete152) { check({"mono-straight-concrete-1.52m
 // lowest plane; last measured 0.039 % (0.02-0.20 % over scenario seeds 1-4).
 TEST(MonoAcceptance, Aisle3m) { check({"mono-aisle-3m", 0.5, -1}); }
 
-// Sand (ripples) and gravel (stones) are height fields: their 139 frames render in 15-20 s on
-// 2 threads. Last measured: sand 0.131 %, gravel 0.108 %.
+// Sand (ripples) and gravel (stones) are height fields: each test, 139 frames rendered on 2
+// threads and both presets run, takes 15-20 s alone. Last measured: sand 0.131 %, gravel 0.108 %.
 TEST(MonoAcceptance, StraightSand152) { check({"mono-straight-sand-1.52m", 0.3, -1}); }
 TEST(MonoAcceptance, StraightGravel152) { check({"mono-straight-gravel-1.52m", 0.3, -1}); }
 
