@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <type_traits>
+#include <utility>
 
 namespace agrivo::sim {
 namespace {
@@ -65,16 +67,48 @@ void AnalyticMaterial::fillTile(const TileRequest& req, float* albedo, float* he
   // multiply-adds per wave and texel instead of a sin (re-seeded every row, so the error
   // stays at the 1e-13 level over a tile).
   std::vector<double> acc_a(static_cast<std::size_t>(req.n)), acc_h(static_cast<std::size_t>(req.n));
-  auto accumulate = [&](const std::vector<W>& waves, double y, std::vector<double>& acc) {
-    for (const W& w : waves) {
-      const double phi0 = w.kx * (req.x0 + 0.5 * s) + w.ky * y + w.p;
-      const double cd = std::cos(w.kx * s), sd = std::sin(w.kx * s);
-      double c = std::cos(phi0), sn = std::sin(phi0);
-      for (int i = 0; i < req.n; ++i) {
-        acc[static_cast<std::size_t>(i)] += w.a * sn;
-        const double c2 = c * cd - sn * sd;
-        sn = sn * cd + c * sd;
-        c = c2;
+  // The rotation by delta of each wave, the same for every row.
+  auto steps = [s](const std::vector<W>& waves) {
+    std::vector<std::pair<double, double>> out;
+    for (const W& w : waves) out.emplace_back(std::cos(w.kx * s), std::sin(w.kx * s));
+    return out;
+  };
+  const std::vector<std::pair<double, double>> a_steps = steps(aw), h_steps = steps(hw);
+  // Up to kGroup waves walk a row together: their rotations are independent chains that
+  // overlap, where one wave at a time waits on each step of its own. Each texel still adds
+  // the waves in their order, so the sums are the same to the bit.
+  constexpr int kGroup = 4;
+  auto accumulate = [&](const std::vector<W>& waves, const std::vector<std::pair<double, double>>& step,
+                        double y, std::vector<double>& acc) {
+    for (std::size_t w0 = 0; w0 < waves.size(); w0 += kGroup) {
+      const int m = static_cast<int>(std::min<std::size_t>(kGroup, waves.size() - w0));
+      double amp[kGroup] = {}, c[kGroup] = {}, sn[kGroup] = {}, cd[kGroup] = {}, sd[kGroup] = {};
+      for (int g = 0; g < m; ++g) {
+        const W& w = waves[w0 + static_cast<std::size_t>(g)];
+        const double phi0 = w.kx * (req.x0 + 0.5 * s) + w.ky * y + w.p;
+        amp[g] = w.a;
+        c[g] = std::cos(phi0);
+        sn[g] = std::sin(phi0);
+        cd[g] = step[w0 + static_cast<std::size_t>(g)].first;
+        sd[g] = step[w0 + static_cast<std::size_t>(g)].second;
+      }
+      auto walk = [&](auto group) {
+        constexpr int M = decltype(group)::value;
+        for (int i = 0; i < req.n; ++i) {
+          double& a = acc[static_cast<std::size_t>(i)];
+          for (int g = 0; g < M; ++g) {
+            a += amp[g] * sn[g];
+            const double c2 = c[g] * cd[g] - sn[g] * sd[g];
+            sn[g] = sn[g] * cd[g] + c[g] * sd[g];
+            c[g] = c2;
+          }
+        }
+      };
+      switch (m) {
+        case 4: walk(std::integral_constant<int, 4>()); break;
+        case 3: walk(std::integral_constant<int, 3>()); break;
+        case 2: walk(std::integral_constant<int, 2>()); break;
+        default: walk(std::integral_constant<int, 1>()); break;
       }
     }
   };
@@ -82,8 +116,8 @@ void AnalyticMaterial::fillTile(const TileRequest& req, float* albedo, float* he
     const double y = req.y0 + (j + 0.5) * s;
     std::fill(acc_a.begin(), acc_a.end(), params_.mean_albedo);
     std::fill(acc_h.begin(), acc_h.end(), 0.0);
-    accumulate(aw, y, acc_a);
-    accumulate(hw, y, acc_h);
+    accumulate(aw, a_steps, y, acc_a);
+    accumulate(hw, h_steps, y, acc_h);
     for (int i = 0; i < req.n; ++i) {
       albedo[j * req.n + i] = static_cast<float>(std::clamp(acc_a[static_cast<std::size_t>(i)], 0.0, 1.0));
       height[j * req.n + i] = static_cast<float>(acc_h[static_cast<std::size_t>(i)]);

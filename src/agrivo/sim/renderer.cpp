@@ -180,7 +180,9 @@ template <class Irradiance>
   const double dz0 = sc.ground->flatHeight() - o.z();
   const double r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1), r12 = R(1, 2),
                r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
-  const double ox = o.x(), oy = o.y();
+  // The first two rows of R by columns, and o's x and y, as 2-vectors (GCC's generic vectors).
+  typedef double Double2 __attribute__((vector_size(16)));
+  const Double2 r_x0 = {r00, r10}, r_x1 = {r01, r11}, r_x2 = {r02, r12}, o_xy = {o.x(), o.y()};
   const std::size_t pix0 = static_cast<std::size_t>(v) * W;
   const Eigen::Vector3f* rays = &rays_s_[pix0 * nss];
   const float* angles = &pixel_angle_[pix0];
@@ -205,8 +207,10 @@ template <class Irradiance>
         t_first = t;
         dz_first = dz;
       }
-      gx[n] = ox + t * (r00 * rx + r01 * ry + r02 * rz);
-      gy[n] = oy + t * (r10 * rx + r11 * ry + r12 * rz);
+      // x and y of the ground point together (the same operations as one by one).
+      const Double2 g = o_xy + t * ((r_x0 * rx + r_x1 * ry) + r_x2 * rz);
+      gx[n] = g[0];
+      gy[n] = g[1];
       ++n;
     }
     if (n > 0) {
@@ -214,7 +218,9 @@ template <class Irradiance>
       // ground (their footprints differ by well under 1 %).
       const Terrain::Sampler::Lod lod =
           sampler.lodFor(t_first * static_cast<double>(angles[u]) / std::sqrt(std::max(-dz_first, 1e-3)));
-      for (int k = 0; k < n; ++k) sum += static_cast<double>(sampler.albedo(gx[k], gy[k], lod)) * irradiance(gx[k], gy[k]);
+      float a[kMaxSub];
+      sampler.albedos(gx, gy, n, lod, a);
+      for (int k = 0; k < n; ++k) sum += static_cast<double>(a[k]) * irradiance(gx[k], gy[k]);
     }
     dst[u] = static_cast<float>(sum * inv_n);
   }

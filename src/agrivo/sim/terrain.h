@@ -101,6 +101,9 @@ class Terrain {
     Lod lodFor(double footprint_m) const;
     /// albedo() with the level pair given.
     float albedo(double x, double y, const Lod& lod);
+    /// albedo(x[k], y[k], lod) for k < count, into out[k]: the points of one pixel, which
+    /// nearly always lie in one tile, fetched once for all of them.
+    void albedos(const double* x, const double* y, int count, const Lod& lod, float* out);
     /// Height (m) by bilinear interpolation at a level (0 = finest).
     float height(double x, double y, int level = 0);
     /// The bilinear cell of a level holding (x, y): its corner heights (v10 is the corner
@@ -222,6 +225,25 @@ inline double Terrain::Sampler::levelFor(double footprint_m) const {
   return std::min(l, max_level_);
 }
 
+/// The pairs (albedo, coarser albedo) of a tile's texels as 2-vectors: one bilinear
+/// interpolation gives both levels of a trilinear lookup (GCC's generic vectors: SSE on
+/// x86-64, NEON on arm64).
+typedef float AlbedoPair __attribute__((vector_size(8)));
+
+/// Bilinear interpolation of the pairs at c0 (texel i, j), c0 + stride (i + 1, j), c0 + 2 (i, j + 1)
+/// and c0 + stride + 2, at fractions (ax, ay): the same operations, in the same order, as
+/// interpolating each level by itself.
+inline AlbedoPair bilinearPair(const float* c0, std::size_t stride, float ax, float ay) {
+  AlbedoPair p00, p10, p01, p11;
+  std::memcpy(&p00, c0, sizeof p00);
+  std::memcpy(&p10, c0 + stride, sizeof p10);
+  std::memcpy(&p01, c0 + 2, sizeof p01);
+  std::memcpy(&p11, c0 + stride + 2, sizeof p11);
+  const AlbedoPair top = p00 + ax * (p10 - p00);
+  const AlbedoPair bot = p01 + ax * (p11 - p01);
+  return top + ay * (bot - top);
+}
+
 inline float Terrain::Sampler::bilinearHeight(int level, double x, double y) {
   Cell c;
   heightCell(level, x, y, &c);
@@ -242,18 +264,9 @@ inline void Terrain::Sampler::bilinearAlbedo(int level, double x, double y, floa
   const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
   const float* c0 = t.albedo.data() + static_cast<std::size_t>(gi & mask) * stride +
                     2 * static_cast<std::size_t>(gj & mask);
-  {
-    const float a00 = c0[0], a10 = c0[stride], a01 = c0[2], a11 = c0[stride + 2];
-    const float top = a00 + ax * (a10 - a00);
-    const float bot = a01 + ax * (a11 - a01);
-    *v0 = top + ay * (bot - top);
-  }
-  if (v1) {
-    const float b00 = c0[1], b10 = c0[stride + 1], b01 = c0[3], b11 = c0[stride + 3];
-    const float top = b00 + ax * (b10 - b00);
-    const float bot = b01 + ax * (b11 - b01);
-    *v1 = top + ay * (bot - top);
-  }
+  const AlbedoPair v = bilinearPair(c0, static_cast<std::size_t>(stride), ax, ay);
+  *v0 = v[0];
+  if (v1) *v1 = v[1];
 }
 
 inline void Terrain::Sampler::heightCell(int level, double x, double y, Cell* cell) {
@@ -296,6 +309,34 @@ inline float Terrain::Sampler::albedo(double x, double y, const Lod& lod) {
   }
   bilinearAlbedo(lod.level, x, y, &v0, &v1);
   return v0 + lod.blend * (v1 - v0);
+}
+
+inline void Terrain::Sampler::albedos(const double* x, const double* y, int count, const Lod& lod, float* out) {
+  // The level's constants and the current tile in locals: a tile fetched on the way changes
+  // none of them.
+  const int level = lod.level;
+  const int n = terrain_.options_.tile_texels;
+  const std::size_t stride = 2 * static_cast<std::size_t>(n + 1);  // pairs
+  const double inv = inv_texel_[static_cast<std::size_t>(level)];
+  const std::int64_t mask = n - 1;
+  const int shift = shift_;
+  const float blend = lod.blend;
+  const bool two = lod.two;
+  std::int64_t tile_x = 0, tile_y = 0;
+  const float* data = nullptr;
+  for (int k = 0; k < count; ++k) {
+    double fx, fy;
+    const std::int64_t gi = splitTexel(x[k] * inv - 0.5, &fx), gj = splitTexel(y[k] * inv - 0.5, &fy);
+    if (!data || (gi >> shift) != tile_x || (gj >> shift) != tile_y) {
+      tile_x = gi >> shift;
+      tile_y = gj >> shift;
+      data = fetch(level, tile_x, tile_y).albedo.data();
+    }
+    const float a = static_cast<float>(fx), b = static_cast<float>(fy);
+    const float* c0 = data + static_cast<std::size_t>(gi & mask) * stride + 2 * static_cast<std::size_t>(gj & mask);
+    const AlbedoPair v = bilinearPair(c0, stride, a, b);
+    out[k] = two ? v[0] + blend * (v[1] - v[0]) : v[0];
+  }
 }
 
 inline float Terrain::Sampler::albedo(double x, double y, double footprint_m) {
