@@ -154,7 +154,10 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
         best[k] = g[k].t;
         hit.what = RayHit::What::kGround;
         hit.box = -1;
-        hit.n_w = Eigen::Vector3d(-g[k].dzdx, -g[k].dzdy, 1.0).normalized();
+        // The unit normal by one square root and one division (normalized() divides each
+        // component).
+        const double inv_len = 1.0 / std::sqrt(g[k].dzdx * g[k].dzdx + g[k].dzdy * g[k].dzdy + 1.0);
+        hit.n_w = Eigen::Vector3d(-g[k].dzdx * inv_len, -g[k].dzdy * inv_len, inv_len);
       }
       if (hit.what != RayHit::What::kNothing) {
         hit.range = best[k];

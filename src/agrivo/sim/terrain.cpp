@@ -199,8 +199,9 @@ double firstRoot(double f0, double f1, double f2, double len) {
     f_hi = f_v;
   }
   // f(0) > 0 >= f(hi): one root in between. Linear interpolation is exact when f2 = 0;
-  // otherwise the stable quadratic formula, its root in [0, hi] taken.
-  double tau = f0 * hi / (f0 - f_hi);
+  // otherwise the stable quadratic formula, its root in [0, hi] taken (or, should rounding
+  // leave none there, the linear one).
+  double tau = -1.0;
   if (std::fabs(f2) * hi * hi > 1e-9 * (std::fabs(f0) + std::fabs(f_hi))) {
     const double disc = std::max(0.0, f1 * f1 - 4.0 * f2 * f0);
     const double q = -0.5 * (f1 + std::copysign(std::sqrt(disc), f1));
@@ -211,7 +212,7 @@ double firstRoot(double f0, double f1, double f2, double len) {
     if (r2 >= -slack && r2 <= hi + slack) best = std::min(best, r2);
     if (best < std::numeric_limits<double>::infinity()) tau = std::clamp(best, 0.0, hi);
   }
-  return tau;
+  return tau >= 0.0 ? tau : f0 * hi / (f0 - f_hi);
 }
 
 // One ray's march in Terrain::Sampler::firstHits: walking blocks (kWalk) or crossing the
