@@ -106,7 +106,6 @@ RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Tim
 void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, const double* pixel_angles, int n,
                         TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits) const {
   const Scene& sc = *scene_;
-  const Terrain& ground = *sc.ground;
   constexpr int kChunk = 64;
   double t0[kChunk], t1[kChunk], best[kChunk], footprint_angle[kChunk];
   Terrain::Sampler::SurfaceHit g[kChunk];
@@ -129,23 +128,14 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
           hit.box = static_cast<int>(b);
         }
       }
-      // The ground, between the heights of its highest and lowest points (an empty range
-      // for rays that do not descend).
+      // The ground, up to the nearest box (an empty range for rays that do not descend; the
+      // march keeps to where the ray is between the ground's highest and lowest points).
       // Its relief is marched at the level of the footprint the texture gets on flat ground
       // (see shade in renderRows): a sub-sample seen at incidence cos i covers t * angle /
       // sqrt(cos i) on a side, and relief finer than that is not resolved by it either.
       footprint_angle[k] = pixel_angles[base + k] / std::sqrt(std::max(-d.z(), 1e-3));
       t0[k] = 0.0;
-      t1[k] = -1.0;
-      if (d.z() < -1e-12) {
-        if (ground.isFlat()) {
-          t1[k] = best[k];
-        } else {
-          const double inv_dz = 1.0 / d.z();
-          t0[k] = std::max(0.0, (ground.maxHeight() - o.z()) * inv_dz);
-          t1[k] = std::min(best[k], (ground.minHeight() - o.z()) * inv_dz);
-        }
-      }
+      t1[k] = d.z() < -1e-12 ? best[k] : -1.0;
     }
     sampler.firstHits(o, dirs + base, m, t0, t1, footprint_angle, g);
     for (int k = 0; k < m; ++k) {

@@ -262,6 +262,7 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
                                  SurfaceHit* hits) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const double oz = o.z();
+  const double max_h = terrain_.max_h_, min_h = terrain_.min_h_;
   const int n = terrain_.options_.tile_texels;
   const int stride = n + 1;
   const int nb = n / kBlock;
@@ -306,8 +307,9 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
       s.inf_y = s.inv_dy != 0.0 ? 0.0 : kInf;
       s.dz = d.z();
       s.inv_dz = 1.0 / d.z();
-      s.t = t0;
-      s.t1 = t1;
+      // Only between the heights of the terrain's highest and lowest points can it be met.
+      s.t = std::max(t0, (max_h - oz) * s.inv_dz);
+      s.t1 = std::min(t1, (min_h - oz) * s.inv_dz);
       s.pixel_angle = pixel_angles[base + r];
       active[n_active++] = r;
     }

@@ -121,7 +121,8 @@ class Terrain {
       double t = -1.0;                ///< ray parameter (m); < 0: no crossing
       double dzdx = 0.0, dzdy = 0.0;  ///< height gradient (m/m)
     };
-    /// First crossing of the ray o + t d (d.z < 0) with the height field for t in [t0, t1).
+    /// First crossing of the ray o + t d (d.z < 0) with the height field for t in [t0, t1)
+    /// (a range the march narrows itself to where the ray is between minHeight and maxHeight).
     /// The ray is walked through the tiles and, block to block (a 2D DDA), through the blocks
     /// of kBlock x kBlock cells of the level matching the footprint t * pixel_angle at each
     /// block's entry; a tile or block whose maximum the ray passes above is skipped whole.
