@@ -151,6 +151,57 @@ TEST(Renderer, RaysHitTheHeightFieldOnItsSurface) {
   EXPECT_GT(hits, 100);
 }
 
+// A trilinear lookup is the blend of two bilinear ones: of a tile's texels at the finer level
+// and of their coarser partners stored beside them (Terrain::Tile), at the same fractions. The
+// reference here interpolates each level by itself from the stored tile; the sampler does
+// both at once, and albedos() (a pixel's points together) gives what albedo() gives point by
+// point, also for points in different tiles.
+TEST(Renderer, TrilinearLookupBlendsTwoBilinearLevels) {
+  auto scene = analyticScene(5);
+  const Terrain& terrain = *scene->ground;
+  Terrain::Sampler sampler(terrain);
+  const int n = terrain.options().tile_texels;
+  auto reference = [&](double x, double y, const Terrain::Sampler::Lod& lod) {
+    const double inv = 1.0 / (terrain.finestTexel() * std::ldexp(1.0, lod.level));
+    const double gx = x * inv - 0.5, gy = y * inv - 0.5;
+    const auto gi = static_cast<std::int64_t>(std::floor(gx)), gj = static_cast<std::int64_t>(std::floor(gy));
+    const float ax = static_cast<float>(gx - std::floor(gx)), ay = static_cast<float>(gy - std::floor(gy));
+    const auto tile = terrain.tile(lod.level, gi >= 0 ? gi / n : (gi + 1) / n - 1, gj >= 0 ? gj / n : (gj + 1) / n - 1);
+    const std::int64_t i = ((gi % n) + n) % n, j = ((gj % n) + n) % n;
+    auto at = [&](std::int64_t di, std::int64_t dj, int which) {
+      return tile->albedo[static_cast<std::size_t>(2 * ((i + di) * (n + 1) + (j + dj)) + which)];
+    };
+    float v[2];
+    for (int which = 0; which < 2; ++which) {
+      const float top = at(0, 0, which) + ax * (at(1, 0, which) - at(0, 0, which));
+      const float bot = at(0, 1, which) + ax * (at(1, 1, which) - at(0, 1, which));
+      v[which] = top + ay * (bot - top);
+    }
+    return lod.two ? v[0] + lod.blend * (v[1] - v[0]) : v[0];
+  };
+  int checked = 0, two = 0;
+  for (const double footprint : {2e-4, 7e-4, 1.3e-3, 5e-3, 0.021}) {
+    const Terrain::Sampler::Lod lod = sampler.lodFor(footprint);
+    two += lod.two ? 1 : 0;
+    const double step = 3.7 * footprint;
+    for (double x0 = -0.9; x0 < 0.9; x0 += 0.137)
+      for (double y0 = -0.7; y0 < 0.7; y0 += 0.113) {
+        // Four points a little apart, as a pixel's sub-samples, sometimes across a tile edge.
+        const double xs[4] = {x0, x0 + step, x0, x0 + step}, ys[4] = {y0, y0, y0 + step, y0 + step};
+        float out[4];
+        sampler.albedos(xs, ys, 4, lod, out);
+        for (int k = 0; k < 4; ++k) {
+          const float one = sampler.albedo(xs[k], ys[k], lod);
+          EXPECT_FLOAT_EQ(out[k], one) << xs[k] << " " << ys[k];
+          EXPECT_NEAR(one, reference(xs[k], ys[k], lod), 1e-6) << xs[k] << " " << ys[k] << " level " << lod.level;
+          ++checked;
+        }
+      }
+  }
+  EXPECT_GT(checked, 3000);
+  EXPECT_GE(two, 3);  // most footprints blend two levels
+}
+
 // The march solves the crossing with each bilinear cell exactly: a hit lies on the surface
 // the terrain stores (level 0 here: a footprint far below a texel), for steep rays and
 // shallow ones alike.
