@@ -146,8 +146,6 @@ class Terrain {
     const Tile& fetchSlow(int level, std::int64_t ix, std::int64_t iy);
     /// Bilinear height at a level.
     float bilinearHeight(int level, double x, double y);
-    /// Bilinear albedo at a level (v0) and, when v1 is given, of the next coarser level.
-    void bilinearAlbedo(int level, double x, double y, float* v0, float* v1);
 
     const Terrain& terrain_;
     std::vector<Slot> slots_;
@@ -254,22 +252,6 @@ inline float Terrain::Sampler::bilinearHeight(int level, double x, double y) {
   return top + ay * (bot - top);
 }
 
-inline void Terrain::Sampler::bilinearAlbedo(int level, double x, double y, float* v0, float* v1) {
-  const int n = terrain_.options_.tile_texels;
-  const int stride = 2 * (n + 1);  // pairs
-  const double inv = inv_texel_[static_cast<std::size_t>(level)];
-  double fx, fy;
-  const std::int64_t gi = splitTexel(x * inv - 0.5, &fx), gj = splitTexel(y * inv - 0.5, &fy);
-  const float ax = static_cast<float>(fx), ay = static_cast<float>(fy);
-  const std::int64_t mask = n - 1;
-  const Tile& t = fetch(level, gi >> shift_, gj >> shift_);
-  const float* c0 = t.albedo.data() + static_cast<std::size_t>(gi & mask) * stride +
-                    2 * static_cast<std::size_t>(gj & mask);
-  const AlbedoPair v = bilinearPair(c0, static_cast<std::size_t>(stride), ax, ay);
-  *v0 = v[0];
-  if (v1) *v1 = v[1];
-}
-
 inline void Terrain::Sampler::heightCell(int level, double x, double y, Cell* cell) {
   const double inv = inv_texel_[static_cast<std::size_t>(level)];
   const std::int64_t gi = splitTexel(x * inv - 0.5, &cell->u), gj = splitTexel(y * inv - 0.5, &cell->w);
@@ -303,13 +285,9 @@ inline Terrain::Sampler::Lod Terrain::Sampler::lodFor(double footprint_m) const 
 }
 
 inline float Terrain::Sampler::albedo(double x, double y, const Lod& lod) {
-  float v0, v1;
-  if (!lod.two) {
-    bilinearAlbedo(lod.level, x, y, &v0, nullptr);
-    return v0;
-  }
-  bilinearAlbedo(lod.level, x, y, &v0, &v1);
-  return v0 + lod.blend * (v1 - v0);
+  float v;
+  albedos(&x, &y, 1, lod, &v);
+  return v;
 }
 
 inline void Terrain::Sampler::albedos(const double* x, const double* y, int count, const Lod& lod, float* out) {
