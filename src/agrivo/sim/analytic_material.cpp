@@ -66,7 +66,11 @@ void AnalyticMaterial::fillTile(const TileRequest& req, float* albedo, float* he
   // Along a row, sin(phi0 + i * delta) by rotating (cos, sin) by delta each texel: two
   // multiply-adds per wave and texel instead of a sin (re-seeded every row, so the error
   // stays at the 1e-13 level over a tile).
-  std::vector<double> acc_a(static_cast<std::size_t>(req.n)), acc_h(static_cast<std::size_t>(req.n));
+  // Two rows (j, j + 1) at a time, one in each lane of a 2-vector (GCC's generic vectors: SSE2
+  // on x86-64, NEON on arm64): both rows step a wave by the same rotation, so each lane does
+  // exactly the operations of one row by itself, and one instruction serves two texels.
+  typedef double Double2 __attribute__((vector_size(16)));
+  std::vector<Double2> acc_a(static_cast<std::size_t>(req.n)), acc_h(static_cast<std::size_t>(req.n));
   // The rotation by delta of each wave, the same for every row.
   auto steps = [s](const std::vector<W>& waves) {
     std::vector<std::pair<double, double>> out;
@@ -74,31 +78,34 @@ void AnalyticMaterial::fillTile(const TileRequest& req, float* albedo, float* he
     return out;
   };
   const std::vector<std::pair<double, double>> a_steps = steps(aw), h_steps = steps(hw);
-  // Up to kGroup waves walk a row together: their rotations are independent chains that
+  // Up to kGroup waves walk a row pair together: their rotations are independent chains that
   // overlap, where one wave at a time waits on each step of its own. Each texel still adds
   // the waves in their order, so the sums are the same to the bit.
   constexpr int kGroup = 4;
   auto accumulate = [&](const std::vector<W>& waves, const std::vector<std::pair<double, double>>& step,
-                        double y, std::vector<double>& acc) {
+                        const double y[2], std::vector<Double2>& acc) {
     for (std::size_t w0 = 0; w0 < waves.size(); w0 += kGroup) {
       const int m = static_cast<int>(std::min<std::size_t>(kGroup, waves.size() - w0));
-      double amp[kGroup] = {}, c[kGroup] = {}, sn[kGroup] = {}, cd[kGroup] = {}, sd[kGroup] = {};
+      Double2 c[kGroup] = {}, sn[kGroup] = {};
+      double amp[kGroup] = {}, cd[kGroup] = {}, sd[kGroup] = {};
       for (int g = 0; g < m; ++g) {
         const W& w = waves[w0 + static_cast<std::size_t>(g)];
-        const double phi0 = w.kx * (req.x0 + 0.5 * s) + w.ky * y + w.p;
+        for (int r = 0; r < 2; ++r) {
+          const double phi0 = w.kx * (req.x0 + 0.5 * s) + w.ky * y[r] + w.p;
+          c[g][r] = std::cos(phi0);
+          sn[g][r] = std::sin(phi0);
+        }
         amp[g] = w.a;
-        c[g] = std::cos(phi0);
-        sn[g] = std::sin(phi0);
         cd[g] = step[w0 + static_cast<std::size_t>(g)].first;
         sd[g] = step[w0 + static_cast<std::size_t>(g)].second;
       }
       auto walk = [&](auto group) {
         constexpr int M = decltype(group)::value;
         for (int i = 0; i < req.n; ++i) {
-          double& a = acc[static_cast<std::size_t>(i)];
+          Double2& a = acc[static_cast<std::size_t>(i)];
           for (int g = 0; g < M; ++g) {
             a += amp[g] * sn[g];
-            const double c2 = c[g] * cd[g] - sn[g] * sd[g];
+            const Double2 c2 = c[g] * cd[g] - sn[g] * sd[g];
             sn[g] = sn[g] * cd[g] + c[g] * sd[g];
             c[g] = c2;
           }
@@ -112,16 +119,22 @@ void AnalyticMaterial::fillTile(const TileRequest& req, float* albedo, float* he
       }
     }
   };
-  for (int j = 0; j < req.n; ++j) {
-    const double y = req.y0 + (j + 0.5) * s;
-    std::fill(acc_a.begin(), acc_a.end(), params_.mean_albedo);
-    std::fill(acc_h.begin(), acc_h.end(), 0.0);
+  for (int j = 0; j < req.n; j += 2) {
+    // An odd last row is computed in both lanes and written once.
+    const int j1 = std::min(j + 1, req.n - 1);
+    const double y[2] = {req.y0 + (j + 0.5) * s, req.y0 + (j1 + 0.5) * s};
+    const Double2 mean = {params_.mean_albedo, params_.mean_albedo};
+    std::fill(acc_a.begin(), acc_a.end(), mean);
+    std::fill(acc_h.begin(), acc_h.end(), Double2{0.0, 0.0});
     accumulate(aw, a_steps, y, acc_a);
     accumulate(hw, h_steps, y, acc_h);
-    for (int i = 0; i < req.n; ++i) {
-      albedo[j * req.n + i] = static_cast<float>(std::clamp(acc_a[static_cast<std::size_t>(i)], 0.0, 1.0));
-      height[j * req.n + i] = static_cast<float>(acc_h[static_cast<std::size_t>(i)]);
-    }
+    const int rows[2] = {j, j1};
+    for (int r = 0; r < (j1 > j ? 2 : 1); ++r)
+      for (int i = 0; i < req.n; ++i) {
+        const int k = rows[r] * req.n + i;
+        albedo[k] = static_cast<float>(std::clamp(acc_a[static_cast<std::size_t>(i)][r], 0.0, 1.0));
+        height[k] = static_cast<float>(acc_h[static_cast<std::size_t>(i)][r]);
+      }
   }
 }
 
