@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "agrivo/core/check.h"
 
@@ -81,36 +82,60 @@ void drawExact(const TileRequest& req, const ShapeSource& source, float* albedo,
   const auto ci1 = static_cast<std::int64_t>(std::floor(x_hi / source.cellX()));
   const auto cj0 = static_cast<std::int64_t>(std::floor(y_lo / source.cellY()));
   const auto cj1 = static_cast<std::int64_t>(std::floor(y_hi / source.cellY()));
-  std::vector<Shape> shapes;
+  // The shapes and their drawing order in buffers that each thread keeps from tile to tile: a
+  // far-field tile holds tens of thousands of grains, and fresh buffers of that size cost more
+  // in page faults than their filling (one buffer of each per thread, at its largest tile's size).
+  thread_local std::vector<Shape> shapes;
+  shapes.clear();
   for (std::int64_t cj = cj0; cj <= cj1; ++cj) {
     for (std::int64_t ci = ci0; ci <= ci1; ++ci) source.generate(ci, cj, shapes);
   }
   // Each object's texel range in the tile; those outside it (most of the margin's) are
   // dropped before the objects are put in their compositing order.
   const double diag = 0.70710678118654752 * t;  // the rotated texel square reaches this far
+  // single: the shape lies inside the one texel (i0, j0), whose coverage is then its area
+  // (see below).
   struct Drawn {
     double key;
     std::uint64_t id;
     int shape, i0, i1, j0, j1;
+    bool single;
   };
-  std::vector<Drawn> drawn;
+  thread_local std::vector<Drawn> drawn;
+  drawn.clear();
   drawn.reserve(shapes.size());
   for (std::size_t k = 0; k < shapes.size(); ++k) {
     const Shape& s = shapes[k];
-    double ex, ey;
+    // The shape's own half extents along x and y, then those of the texels it can reach.
+    double sx, sy, ex, ey;
     if (s.rect) {
+      sx = s.a;
+      sy = s.b;
       ex = s.a + 0.5 * t;
       ey = s.b + 0.5 * t;
     } else {
-      ex = std::sqrt(s.a * s.a * s.cos_t * s.cos_t + s.b * s.b * s.sin_t * s.sin_t) + diag;
-      ey = std::sqrt(s.a * s.a * s.sin_t * s.sin_t + s.b * s.b * s.cos_t * s.cos_t) + diag;
+      sx = std::sqrt(s.a * s.a * s.cos_t * s.cos_t + s.b * s.b * s.sin_t * s.sin_t);
+      sy = std::sqrt(s.a * s.a * s.sin_t * s.sin_t + s.b * s.b * s.cos_t * s.cos_t);
+      ex = sx + diag;
+      ey = sy + diag;
+    }
+    // A shape inside one texel square (texel i spans [x0 + i t, x0 + (i + 1) t]) covers that
+    // texel by its area and no other: one update instead of a coverage integral over each
+    // texel of its range. Far-field tiles hold tens of thousands of grains smaller than a
+    // texel.
+    const double fx0 = std::floor((s.cx - sx - req.x0) / t), fy0 = std::floor((s.cy - sy - req.y0) / t);
+    if (fx0 == std::floor((s.cx + sx - req.x0) / t) && fy0 == std::floor((s.cy + sy - req.y0) / t)) {
+      if (fx0 < 0.0 || fx0 >= n || fy0 < 0.0 || fy0 >= n) continue;  // in the margin
+      const int i = static_cast<int>(fx0), j = static_cast<int>(fy0);
+      drawn.push_back({s.key, s.id, static_cast<int>(k), i, i, j, j, true});
+      continue;
     }
     const int i0 = std::max(0, static_cast<int>(std::floor((s.cx - ex - req.x0) / t - 0.5)));
     const int i1 = std::min(n - 1, static_cast<int>(std::ceil((s.cx + ex - req.x0) / t - 0.5)));
     const int j0 = std::max(0, static_cast<int>(std::floor((s.cy - ey - req.y0) / t - 0.5)));
     const int j1 = std::min(n - 1, static_cast<int>(std::ceil((s.cy + ey - req.y0) / t - 0.5)));
     if (i0 > i1 || j0 > j1) continue;
-    drawn.push_back({s.key, s.id, static_cast<int>(k), i0, i1, j0, j1});
+    drawn.push_back({s.key, s.id, static_cast<int>(k), i0, i1, j0, j1, false});
   }
   std::sort(drawn.begin(), drawn.end(), [](const Drawn& p, const Drawn& q) {
     return p.key != q.key ? p.key < q.key : p.id < q.id;
@@ -122,7 +147,8 @@ void drawExact(const TileRequest& req, const ShapeSource& source, float* albedo,
       const double py = req.y0 + (j + 0.5) * t;
       for (int i = i0; i <= i1; ++i) {
         const double px = req.x0 + (i + 0.5) * t;
-        const double c = shapeCoverage(s, px, py, t);
+        const double c = dr.single ? std::min(1.0, (s.rect ? 4.0 : std::numbers::pi) * s.a * s.b / (t * t))
+                                   : shapeCoverage(s, px, py, t);
         if (c <= 0.0) continue;
         double rho2 = 0.0;
         if (s.dome != 0.0f || s.shade != 0.0f) {
