@@ -79,10 +79,18 @@ void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
   const int n = req.n;
   double lx = params.wavelength_m;
   double amp = params.amplitude;
-  std::vector<AxisWeights> wx(static_cast<std::size_t>(n));
-  std::vector<AxisWeights> wy(static_cast<std::size_t>(n));
-  std::vector<float> grid;
-  std::vector<double> rows, acc;
+  // Work buffers that each thread keeps from call to call, grown but never shrunk: an octave
+  // finer than the texel caches up to (4 n)^2 lattice values, and buffers of that size made
+  // afresh for every tile cost more in page faults and zero-filling than their use. Every
+  // element read below is written first.
+  thread_local std::vector<AxisWeights> wx, wy;
+  thread_local std::vector<float> grid;
+  thread_local std::vector<double> rows, acc;
+  auto atLeast = [](auto& v, std::size_t size) {
+    if (v.size() < size) v.resize(size);
+  };
+  atLeast(wx, static_cast<std::size_t>(n));
+  atLeast(wy, static_cast<std::size_t>(n));
   for (int oct = 0; oct < params.octaves; ++oct, lx /= params.lacunarity, amp *= params.gain) {
     const double ly = lx * params.aspect;
     if (std::min(lx, ly) < kFbmDropRatio * req.texel_m) break;  // finer octaves only shrink
@@ -103,9 +111,11 @@ void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
     // Cache the lattice values the tile touches.
     const std::int64_t gx0 = wx.front().first;
     const std::int64_t gy0 = wy.front().first;
-    const std::int64_t gnx = wx.back().first + wx.back().count - gx0;
-    const std::int64_t gny = wy.back().first + wy.back().count - gy0;
-    grid.resize(static_cast<std::size_t>(gnx * gny));
+    const AxisWeights& wx_last = wx[static_cast<std::size_t>(n - 1)];
+    const AxisWeights& wy_last = wy[static_cast<std::size_t>(n - 1)];
+    const std::int64_t gnx = wx_last.first + wx_last.count - gx0;
+    const std::int64_t gny = wy_last.first + wy_last.count - gy0;
+    atLeast(grid, static_cast<std::size_t>(gnx * gny));
     for (std::int64_t b = 0; b < gny; ++b) {
       for (std::int64_t a = 0; a < gnx; ++a) {
         grid[static_cast<std::size_t>(b * gnx + a)] =
@@ -115,7 +125,7 @@ void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
     // The box-filtered value is separable: sum_q wy[q] * (sum_p wx[p] * g[q][p]). The inner
     // sums, one per lattice row and texel column, are shared by all the tile's rows (the same
     // operations in the same order as summing per texel, so the same values to the bit).
-    rows.resize(static_cast<std::size_t>(gny) * static_cast<std::size_t>(n));
+    atLeast(rows, static_cast<std::size_t>(gny) * static_cast<std::size_t>(n));
     for (std::int64_t b = 0; b < gny; ++b) {
       const float* g = grid.data() + b * gnx;
       double* h = rows.data() + b * n;
@@ -128,11 +138,11 @@ void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
       }
     }
     const float famp = static_cast<float>(amp);
-    acc.resize(static_cast<std::size_t>(n));
+    atLeast(acc, static_cast<std::size_t>(n));
     for (int j = 0; j < n; ++j) {
       const AxisWeights& ay = wy[static_cast<std::size_t>(j)];
       float* row = out + static_cast<std::ptrdiff_t>(j) * n;
-      std::fill(acc.begin(), acc.end(), 0.0);
+      std::fill(acc.begin(), acc.begin() + n, 0.0);
       for (int q = 0; q < ay.count; ++q) {
         const double w = ay.w[q];
         const double* h = rows.data() + (ay.first + q - gy0) * n;
