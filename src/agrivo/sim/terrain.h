@@ -231,15 +231,15 @@ typedef float AlbedoPair __attribute__((vector_size(8)));
 
 /// Bilinear interpolation of the pairs at c0 (texel i, j), c0 + stride (i + 1, j), c0 + 2 (i, j + 1)
 /// and c0 + stride + 2, at fractions (ax, ay): the same operations, in the same order, as
-/// interpolating each level by itself.
+/// interpolating each level by itself. The pairs of (i, j) and (i, j + 1) lie side by side, so
+/// one 4-vector holds both, and one interpolation along x serves the two rows (j and j + 1).
 inline AlbedoPair bilinearPair(const float* c0, std::size_t stride, float ax, float ay) {
-  AlbedoPair p00, p10, p01, p11;
-  std::memcpy(&p00, c0, sizeof p00);
-  std::memcpy(&p10, c0 + stride, sizeof p10);
-  std::memcpy(&p01, c0 + 2, sizeof p01);
-  std::memcpy(&p11, c0 + stride + 2, sizeof p11);
-  const AlbedoPair top = p00 + ax * (p10 - p00);
-  const AlbedoPair bot = p01 + ax * (p11 - p01);
+  typedef float Float4 __attribute__((vector_size(16)));
+  Float4 row0, row1;  // {(i, j), (i, j + 1)} and {(i + 1, j), (i + 1, j + 1)}
+  std::memcpy(&row0, c0, sizeof row0);
+  std::memcpy(&row1, c0 + stride, sizeof row1);
+  const Float4 along_x = row0 + ax * (row1 - row0);  // {top, bottom}
+  const AlbedoPair top = {along_x[0], along_x[1]}, bot = {along_x[2], along_x[3]};
   return top + ay * (bot - top);
 }
 
@@ -299,22 +299,26 @@ inline void Terrain::Sampler::albedos(const double* x, const double* y, int coun
   const double inv = inv_texel_[static_cast<std::size_t>(level)];
   const std::int64_t mask = n - 1;
   const int shift = shift_;
-  const float blend = lod.blend;
-  const bool two = lod.two;
-  std::int64_t tile_x = 0, tile_y = 0;
+  // A weight of 0 for level + 1 where it is not blended in: v0 + 0 (v1 - v0) is v0 exactly.
+  const float blend = lod.two ? lod.blend : 0.f;
+  // The current tile by its first texel (origin_x, origin_y): a point is in it when its texel
+  // differs from that in no bit above the tile's. Before the first tile: an origin that no
+  // texel (|g| < 2^32) shares those bits with.
+  std::int64_t origin_x = std::int64_t{1} << 62, origin_y = 0;
+  const auto tile_texels = static_cast<std::uint64_t>(n);
   const float* data = nullptr;
   for (int k = 0; k < count; ++k) {
     double fx, fy;
     const std::int64_t gi = splitTexel(x[k] * inv - 0.5, &fx), gj = splitTexel(y[k] * inv - 0.5, &fy);
-    if (!data || (gi >> shift) != tile_x || (gj >> shift) != tile_y) {
-      tile_x = gi >> shift;
-      tile_y = gj >> shift;
-      data = fetch(level, tile_x, tile_y).albedo.data();
+    if (static_cast<std::uint64_t>((gi ^ origin_x) | (gj ^ origin_y)) >= tile_texels) {
+      origin_x = gi & ~mask;
+      origin_y = gj & ~mask;
+      data = fetch(level, gi >> shift, gj >> shift).albedo.data();
     }
     const float a = static_cast<float>(fx), b = static_cast<float>(fy);
     const float* c0 = data + static_cast<std::size_t>(gi & mask) * stride + 2 * static_cast<std::size_t>(gj & mask);
     const AlbedoPair v = bilinearPair(c0, stride, a, b);
-    out[k] = two ? v[0] + blend * (v[1] - v[0]) : v[0];
+    out[k] = v[0] + blend * (v[1] - v[0]);
   }
 }
 
