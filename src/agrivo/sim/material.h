@@ -17,6 +17,10 @@ struct TileRequest {
   double y0 = 0.0;       ///< world y of the tile's lower corner (m)
   double texel_m = 1e-3; ///< texel edge length (m); coarser levels of a mip pyramid ask larger
   int n = 256;           ///< texels per side; outputs are n * n, row j = y, column i = x
+  /// Whether the heights are read. false: only the albedo is (a terrain rendered as a plane),
+  /// and a material may skip computing what adds only to the heights; the albedo must be the
+  /// same either way.
+  bool need_height = true;
 };
 
 /// A ground material. Values are *band-limited*: each output texel is the average of the

@@ -75,7 +75,10 @@ struct GroundSpec {
     std::fill(height, height + count, 0.0f);
     std::uint64_t stream = 1;
     for (const FbmParams& p : albedo_noise) addFbm(req, p, seed, stream++, albedo);
-    for (const FbmParams& p : height_noise) addFbm(req, p, seed, 100 + stream++, height);
+    for (const FbmParams& p : height_noise) {
+      if (req.need_height) addFbm(req, p, seed, 100 + stream, height);
+      ++stream;  // the streams of the patches after it do not depend on need_height
+    }
     for (const Patches& pa : patches) {
       const std::vector<float> f = fbmTile(req, pa.noise, seed, 200 + stream++);
       for (std::size_t k = 0; k < count; ++k) {

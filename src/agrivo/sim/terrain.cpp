@@ -90,6 +90,7 @@ std::shared_ptr<const Terrain::Tile> Terrain::tile(int level, std::int64_t ix, s
   req.y0 = static_cast<double>(iy * n - kLo) * texel;
   req.texel_m = texel;
   req.n = mf;
+  req.need_height = !flat_;
   std::vector<float> a_rows(static_cast<std::size_t>(mf) * mf), h_rows(a_rows.size());
   material_->fillTile(req, a_rows.data(), h_rows.data());
   // Row by row from the material (index (j + kLo) * mf + i + kLo); the tile keeps columns
