@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <atomic>
@@ -183,11 +184,44 @@ template <class Irradiance>
   // loads, independent of one another, then overlap.
   constexpr int kMaxSub = 64;  // supersampling <= 8 (RenderOptions::Check)
   double gx[kMaxSub], gy[kMaxSub];
+  // A pixel whose sub-samples all meet the ground within range (all but those at the horizon
+  // and the lens model's edge) has its ground points computed two sub-samples at a time, one
+  // in each lane of 2-vectors, each lane doing the operations of the one-by-one loop below.
+  typedef std::int64_t Int64x2 __attribute__((vector_size(16)));
+  const bool in_pairs = nss % 2 == 0;
+  const Double2 v_r00 = {r00, r00}, v_r01 = {r01, r01}, v_r02 = {r02, r02}, v_r10 = {r10, r10},
+                v_r11 = {r11, r11}, v_r12 = {r12, r12}, v_r20 = {r20, r20}, v_r21 = {r21, r21},
+                v_r22 = {r22, r22};
+  const Double2 v_ox = {o.x(), o.x()}, v_oy = {o.y(), o.y()}, v_dz0 = {dz0, dz0};
+  const Double2 v_descends = {-1e-12, -1e-12}, v_zero = {0.0, 0.0}, v_max_range = {max_range, max_range};
   for (int u = 0; u < W; ++u, rays += nss) {
     double sum = 0.0;
     int n = 0;
     double t_first = 0.0, dz_first = -1.0;
-    for (int k = 0; k < nss; ++k) {
+    bool all_hit = in_pairs;
+    for (int k = 0; all_hit && k < nss; k += 2) {
+      const Eigen::Vector3f& p = rays[k];
+      const Eigen::Vector3f& q = rays[k + 1];
+      const Double2 rx = {p.x(), q.x()}, ry = {p.y(), q.y()}, rz = {p.z(), q.z()};
+      const Double2 dz = v_r20 * rx + v_r21 * ry + v_r22 * rz;
+      const Double2 t = v_dz0 / dz;
+      // (A ray outside the lens model has NaN components: no hit.)
+      const Int64x2 hit = (dz < v_descends) & (t > v_zero) & (t <= v_max_range);
+      if (!(hit[0] & hit[1])) {
+        all_hit = false;
+        break;
+      }
+      const Double2 g_x = v_ox + t * ((v_r00 * rx + v_r01 * ry) + v_r02 * rz);
+      const Double2 g_y = v_oy + t * ((v_r10 * rx + v_r11 * ry) + v_r12 * rz);
+      std::memcpy(gx + k, &g_x, sizeof g_x);
+      std::memcpy(gy + k, &g_y, sizeof g_y);
+      if (k == 0) {
+        t_first = t[0];
+        dz_first = dz[0];
+      }
+    }
+    if (all_hit) n = nss;
+    for (int k = 0; !all_hit && k < nss; ++k) {
       const double rx = rays[k].x(), ry = rays[k].y(), rz = rays[k].z();
       if (std::isnan(rz)) continue;  // outside the lens model: black
       const double dz = r20 * rx + r21 * ry + r22 * rz;

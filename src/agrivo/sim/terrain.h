@@ -156,6 +156,14 @@ class Terrain {
       const Tile* tile = nullptr;
     };
     std::vector<Last> last_;
+    // albedos()'s current tile, kept from call to call: its level, first texel and albedo
+    // pairs (valid while the tile is cached: tiles are evicted only between frames).
+    struct Cursor {
+      int level = -1;
+      std::int64_t origin_x = 0, origin_y = 0;
+      const float* data = nullptr;
+    };
+    Cursor cursor_;
     std::vector<double> inv_texel_;  ///< 1 / texel size of each level
     std::vector<double> texel_;      ///< texel size of each level (m)
     double max_level_ = 0.0;         ///< levels - 1
@@ -302,11 +310,14 @@ inline void Terrain::Sampler::albedos(const double* x, const double* y, int coun
   // A weight of 0 for level + 1 where it is not blended in: v0 + 0 (v1 - v0) is v0 exactly.
   const float blend = lod.two ? lod.blend : 0.f;
   // The current tile by its first texel (origin_x, origin_y): a point is in it when its texel
-  // differs from that in no bit above the tile's. Before the first tile: an origin that no
-  // texel (|g| < 2^32) shares those bits with.
-  std::int64_t origin_x = std::int64_t{1} << 62, origin_y = 0;
+  // differs from that in no bit above the tile's. It is carried from call to call at the same
+  // level (neighbouring pixels mostly share their tile). No tile yet: an origin that no texel
+  // (|g| < 2^32) shares those bits with.
+  const bool same_level = level == cursor_.level;
+  std::int64_t origin_x = same_level ? cursor_.origin_x : std::int64_t{1} << 62;
+  std::int64_t origin_y = same_level ? cursor_.origin_y : 0;
+  const float* data = cursor_.data;
   const auto tile_texels = static_cast<std::uint64_t>(n);
-  const float* data = nullptr;
   for (int k = 0; k < count; ++k) {
     double fx, fy;
     const std::int64_t gi = splitTexel(x[k] * inv - 0.5, &fx), gj = splitTexel(y[k] * inv - 0.5, &fy);
@@ -320,6 +331,7 @@ inline void Terrain::Sampler::albedos(const double* x, const double* y, int coun
     const AlbedoPair v = bilinearPair(c0, stride, a, b);
     out[k] = v[0] + blend * (v[1] - v[0]);
   }
+  cursor_ = {level, origin_x, origin_y, data};
 }
 
 inline float Terrain::Sampler::albedo(double x, double y, double footprint_m) {
