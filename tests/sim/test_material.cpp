@@ -216,6 +216,65 @@ TEST(MaterialShapes, CircleRectAreaMatchesClosedForms) {
   EXPECT_NEAR(sum * t * t, pi * s.a * s.b, 0.01 * pi * s.a * s.b);
 }
 
+// Given circles in one cell of a source: the drawing of one layer of them.
+class FixedCircles final : public ShapeSource {
+ public:
+  explicit FixedCircles(std::vector<Shape> shapes) : shapes_(std::move(shapes)) {}
+  double cellX() const override { return 1.0; }
+  double cellY() const override { return 1.0; }
+  double reach() const override { return 0.1; }
+  void generate(std::int64_t ci, std::int64_t cj, std::vector<Shape>& out) const override {
+    if (ci == 0 && cj == 0) out.insert(out.end(), shapes_.begin(), shapes_.end());
+  }
+  double minObjectHeight() const override { return 0.0; }
+  double maxObjectHeight() const override { return 0.0; }
+  double smallestDetail() const override { return 0.001; }
+
+ private:
+  std::vector<Shape> shapes_;
+};
+
+TEST(MaterialShapes, ShapesCoverTexelsByTheirAreaInsideOneTexelOrAcrossSeveral) {
+  // Texels of 10 mm from the origin; white circles drawn over black ground.
+  const double t = 0.01, pi = std::acos(-1.0);
+  const int n = 8;
+  auto circle = [](double cx, double cy, double r, std::uint64_t id) {
+    Shape s;
+    s.cx = cx;
+    s.cy = cy;
+    s.a = s.b = r;
+    s.albedo = 1.0f;
+    s.key = static_cast<double>(id);
+    s.id = id;
+    return s;
+  };
+  // One inside texel (2, 5), off its centre; one across the corner of texels (5..6, 1..2).
+  const Shape inside = circle(0.0262, 0.0538, 0.0015, 1), across = circle(0.0603, 0.0198, 0.002, 2);
+  const FixedCircles source({inside, across});
+  LayerStats none;  // density 0: drawn exactly, no mean field
+  std::vector<float> albedo(static_cast<std::size_t>(n) * n, 0.0f), height(albedo.size(), 0.0f);
+  drawShapeLayer({0.0, 0.0, t, n}, source, none, albedo.data(), height.data());
+  auto at = [&](int i, int j) { return static_cast<double>(albedo[static_cast<std::size_t>(j) * n + i]); };
+  const double area_in = pi * inside.a * inside.a / (t * t), area_across = pi * across.a * across.a / (t * t);
+  EXPECT_NEAR(at(2, 5), area_in, 1e-6);
+  // The circle across four texels covers each by its part, which add up to its area.
+  double sum_across = 0.0, sum_rest = 0.0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      if (i >= 5 && i <= 6 && j >= 1 && j <= 2) {
+        EXPECT_GT(at(i, j), 0.0) << i << " " << j;
+        sum_across += at(i, j);
+      } else if (!(i == 2 && j == 5)) {
+        sum_rest += at(i, j);
+      }
+    }
+  EXPECT_NEAR(sum_across, area_across, 1e-6);
+  EXPECT_EQ(sum_rest, 0.0);
+  // The same circle as the inside one, drawn by the per-texel coverage (shapeCoverage) over its
+  // texel, gives the same value.
+  EXPECT_NEAR(shapeCoverage(inside, 0.025, 0.055, t), area_in, 1e-12);
+}
+
 TEST(MaterialBounds, HeightsAndAlbedoWithinBounds) {
   for (const std::string& base : materialNames()) {
     for (const std::string& name : {base, base + "_uneven"}) {
