@@ -102,7 +102,8 @@ class Terrain {
     /// albedo() with the level pair given.
     float albedo(double x, double y, const Lod& lod);
     /// albedo(x[k], y[k], lod) for k < count, into out[k]: the points of one pixel, which
-    /// nearly always lie in one tile, fetched once for all of them.
+    /// nearly always lie in one tile, fetched once for all of them (and kept for the next
+    /// call at the same level: the next pixel's points mostly lie in it too).
     void albedos(const double* x, const double* y, int count, const Lod& lod, float* out);
     /// Height (m) by bilinear interpolation at a level (0 = finest).
     float height(double x, double y, int level = 0);
@@ -143,6 +144,10 @@ class Terrain {
       std::shared_ptr<const Tile> tile;
     };
     const Tile& fetch(int level, std::int64_t ix, std::int64_t iy);
+    /// albedos(), starting from the tile of the last call with kCarry (and keeping its own for
+    /// the next) or from none.
+    template <bool kCarry>
+    void lookUp(const double* x, const double* y, int count, const Lod& lod, float* out);
     const Tile& fetchSlow(int level, std::int64_t ix, std::int64_t iy);
     /// Bilinear height at a level.
     float bilinearHeight(int level, double x, double y);
@@ -294,11 +299,16 @@ inline Terrain::Sampler::Lod Terrain::Sampler::lodFor(double footprint_m) const 
 
 inline float Terrain::Sampler::albedo(double x, double y, const Lod& lod) {
   float v;
-  albedos(&x, &y, 1, lod, &v);
+  lookUp<false>(&x, &y, 1, lod, &v);
   return v;
 }
 
 inline void Terrain::Sampler::albedos(const double* x, const double* y, int count, const Lod& lod, float* out) {
+  lookUp<true>(x, y, count, lod, out);
+}
+
+template <bool kCarry>
+inline void Terrain::Sampler::lookUp(const double* x, const double* y, int count, const Lod& lod, float* out) {
   // The level's constants and the current tile in locals: a tile fetched on the way changes
   // none of them.
   const int level = lod.level;
@@ -310,10 +320,10 @@ inline void Terrain::Sampler::albedos(const double* x, const double* y, int coun
   // A weight of 0 for level + 1 where it is not blended in: v0 + 0 (v1 - v0) is v0 exactly.
   const float blend = lod.two ? lod.blend : 0.f;
   // The current tile by its first texel (origin_x, origin_y): a point is in it when its texel
-  // differs from that in no bit above the tile's. It is carried from call to call at the same
-  // level (neighbouring pixels mostly share their tile). No tile yet: an origin that no texel
-  // (|g| < 2^32) shares those bits with.
-  const bool same_level = level == cursor_.level;
+  // differs from that in no bit above the tile's. With kCarry, it is carried from call to call
+  // at the same level (neighbouring pixels mostly share their tile). No tile yet: an origin
+  // that no texel (|g| < 2^32) shares those bits with.
+  const bool same_level = kCarry && level == cursor_.level;
   std::int64_t origin_x = same_level ? cursor_.origin_x : std::int64_t{1} << 62;
   std::int64_t origin_y = same_level ? cursor_.origin_y : 0;
   const float* data = cursor_.data;
@@ -321,7 +331,8 @@ inline void Terrain::Sampler::albedos(const double* x, const double* y, int coun
   for (int k = 0; k < count; ++k) {
     double fx, fy;
     const std::int64_t gi = splitTexel(x[k] * inv - 0.5, &fx), gj = splitTexel(y[k] * inv - 0.5, &fy);
-    if (static_cast<std::uint64_t>((gi ^ origin_x) | (gj ^ origin_y)) >= tile_texels) {
+    // (Without kCarry, the first point fetches its tile whatever the test.)
+    if ((!kCarry && k == 0) || static_cast<std::uint64_t>((gi ^ origin_x) | (gj ^ origin_y)) >= tile_texels) {
       origin_x = gi & ~mask;
       origin_y = gj & ~mask;
       data = fetch(level, gi >> shift, gj >> shift).albedo.data();
@@ -331,7 +342,7 @@ inline void Terrain::Sampler::albedos(const double* x, const double* y, int coun
     const AlbedoPair v = bilinearPair(c0, stride, a, b);
     out[k] = v[0] + blend * (v[1] - v[0]);
   }
-  cursor_ = {level, origin_x, origin_y, data};
+  if constexpr (kCarry) cursor_ = {level, origin_x, origin_y, data};
 }
 
 inline float Terrain::Sampler::albedo(double x, double y, double footprint_m) {
