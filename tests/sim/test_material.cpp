@@ -105,6 +105,24 @@ TEST(MaterialFactory, DeterministicAndSeedDependent) {
   }
 }
 
+TEST(MaterialFactory, AlbedoIsTheSameWhenHeightsAreNotAskedFor) {
+  // TileRequest::need_height = false (a terrain rendered as a plane) may skip height-only work
+  // but must leave the albedo as it is, at fine and coarse texels.
+  for (const std::string& name : materialNames()) {
+    SCOPED_TRACE(name);
+    const MaterialPtr m = makeMaterial(name, 5);
+    for (const double t : {1e-3, 8e-3}) {
+      const int n = 64;
+      std::vector<float> a1(static_cast<std::size_t>(n) * n), h1(a1.size()), a2(a1.size()), h2(a1.size());
+      TileRequest req{0.21, -0.4, t, n};
+      m->fillTile(req, a1.data(), h1.data());
+      req.need_height = false;
+      m->fillTile(req, a2.data(), h2.data());
+      EXPECT_EQ(a1, a2) << "texel " << t;
+    }
+  }
+}
+
 TEST(MaterialFactory, TilesAreIndependentOfTheirNeighbours) {
   for (const std::string& name : materialNames()) {
     SCOPED_TRACE(name);

@@ -326,7 +326,7 @@ inline void Terrain::Sampler::lookUp(const double* x, const double* y, int count
   const bool same_level = kCarry && level == cursor_.level;
   std::int64_t origin_x = same_level ? cursor_.origin_x : std::int64_t{1} << 62;
   std::int64_t origin_y = same_level ? cursor_.origin_y : 0;
-  const float* data = cursor_.data;
+  const float* data = kCarry ? cursor_.data : nullptr;
   const auto tile_texels = static_cast<std::uint64_t>(n);
   for (int k = 0; k < count; ++k) {
     double fx, fy;
