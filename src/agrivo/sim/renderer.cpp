@@ -105,11 +105,17 @@ RayHit Renderer::castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Tim
 }
 
 void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, const double* pixel_angles, int n,
-                        TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits) const {
+                        TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits, const GroundRaster* raster,
+                        const std::size_t* samples) const {
   const Scene& sc = *scene_;
   constexpr int kChunk = 64;
   double t0[kChunk], t1[kChunk], best[kChunk], footprint_angle[kChunk];
   Terrain::Sampler::SurfaceHit g[kChunk];
+  // The rays the raster leaves, gathered for the march.
+  Eigen::Vector3d m_dirs[kChunk];
+  double m_t0[kChunk], m_t1[kChunk], m_angle[kChunk];
+  Terrain::Sampler::SurfaceHit m_g[kChunk];
+  int m_index[kChunk];
   for (int base = 0; base < n; base += kChunk) {
     const int m = std::min(kChunk, n - base);
     for (int k = 0; k < m; ++k) {
@@ -138,7 +144,30 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
       t0[k] = 0.0;
       t1[k] = d.z() < -1e-12 ? best[k] : -1.0;
     }
-    sampler.firstHits(o, dirs + base, m, t0, t1, footprint_angle, g);
+    if (!raster) {
+      sampler.firstHits(o, dirs + base, m, t0, t1, footprint_angle, g);
+    } else {
+      int marched = 0;
+      for (int k = 0; k < m; ++k) {
+        if (!(t1[k] > t0[k])) {
+          g[k] = Terrain::Sampler::SurfaceHit();
+        } else if (raster->hit(samples[base + k], dirs[base + k], footprint_angle[k], t1[k], sampler, &g[k])) {
+          // The march, over [t0, t1), would find this crossing, or none beyond t1.
+          if (!(g[k].t < t1[k])) g[k] = Terrain::Sampler::SurfaceHit();
+        } else {
+          m_index[marched] = k;
+          m_dirs[marched] = dirs[base + k];
+          m_t0[marched] = t0[k];
+          m_t1[marched] = t1[k];
+          m_angle[marched] = footprint_angle[k];
+          ++marched;
+        }
+      }
+      if (marched > 0) {
+        sampler.firstHits(o, m_dirs, marched, m_t0, m_t1, m_angle, m_g);
+        for (int i = 0; i < marched; ++i) g[m_index[i]] = m_g[i];
+      }
+    }
     for (int k = 0; k < m; ++k) {
       RayHit& hit = hits[base + k];
       if (g[k].t > 0.0 && g[k].t < best[k]) {
@@ -253,7 +282,8 @@ template <class Irradiance>
   }
 }
 
-void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out) const {
+void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out,
+                          const GroundRaster* raster) const {
   const Scene& sc = *scene_;
   const Terrain& ground = *sc.ground;
   const SE3d T_w_s = T_w_b * T_BS_;
@@ -356,6 +386,7 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
   std::vector<Eigen::Vector3d> dirs(static_cast<std::size_t>(group * nss));
   std::vector<double> angles(dirs.size());
   std::vector<RayHit> hits(dirs.size());
+  std::vector<std::size_t> samples(dirs.size());
   std::vector<int> first(static_cast<std::size_t>(group + 1));
 
   for (int v = row0; v < row1; ++v) {
@@ -382,11 +413,12 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
           if (std::isnan(r.z())) continue;  // outside the lens model: black
           dirs[static_cast<std::size_t>(n)] = R * r.cast<double>();
           angles[static_cast<std::size_t>(n)] = pixel_angle_[pix];
+          samples[static_cast<std::size_t>(n)] = pix * static_cast<std::size_t>(nss) + static_cast<std::size_t>(k);
           ++n;
         }
       }
       first[static_cast<std::size_t>(u1 - u0)] = n;
-      castRays(o, dirs.data(), angles.data(), n, t_ns, sampler, hits.data());
+      castRays(o, dirs.data(), angles.data(), n, t_ns, sampler, hits.data(), raster, samples.data());
       for (int u = u0; u < u1; ++u) {
         double sum = 0.0;
         for (int k = first[static_cast<std::size_t>(u - u0)]; k < first[static_cast<std::size_t>(u - u0 + 1)]; ++k)
@@ -401,8 +433,18 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
 cv::Mat Renderer::renderRadiance(const SE3d& T_w_b, TimeNs t_ns) const {
   cv::Mat out(camera_.height, camera_.width, CV_32FC1, cv::Scalar(0));
   const int threads = std::min(options_.threads, camera_.height);
+  // Over a height field, the cell each sub-sample sees (kept per thread: its buffers are
+  // reused from frame to frame).
+  const GroundRaster* raster = nullptr;
+  if (options_.raster_ground && !scene_->ground->isFlat()) {
+    thread_local GroundRaster ground_raster;
+    const SE3d T_w_s = T_w_b * T_BS_;
+    ground_raster.build(*scene_->ground, camera_, T_w_s.rotation(), T_w_s.translation(), rays_s_.data(),
+                        pixel_angle_.data(), options_.supersampling, scene_->max_range_m);
+    raster = &ground_raster;
+  }
   if (threads <= 1) {
-    renderRows(T_w_b, t_ns, 0, camera_.height, out);
+    renderRows(T_w_b, t_ns, 0, camera_.height, out, raster);
     return out;
   }
   std::vector<std::thread> pool;
@@ -412,7 +454,7 @@ cv::Mat Renderer::renderRadiance(const SE3d& T_w_b, TimeNs t_ns) const {
   for (int i = 0; i < threads; ++i) {
     pool.emplace_back([&] {
       for (int b = next.fetch_add(1); b * band < camera_.height; b = next.fetch_add(1))
-        renderRows(T_w_b, t_ns, b * band, std::min(camera_.height, (b + 1) * band), out);
+        renderRows(T_w_b, t_ns, b * band, std::min(camera_.height, (b + 1) * band), out, raster);
     });
   }
   for (auto& t : pool) t.join();

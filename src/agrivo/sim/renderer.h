@@ -14,6 +14,7 @@
 
 #include "agrivo/camera/camera.h"
 #include "agrivo/geometry/se3.h"
+#include "agrivo/sim/ground_raster.h"
 #include "agrivo/sim/scene.h"
 
 namespace agrivo::sim {
@@ -21,6 +22,10 @@ namespace agrivo::sim {
 struct RenderOptions {
   int supersampling = 2;        ///< sub-samples per pixel along each axis (2: 2x2 = 4)
   int threads = 1;              ///< threads for one frame (rows split between them)
+  /// Over a height field, find the cell each sub-sample sees by rasterizing the cells
+  /// (GroundRaster: the march's hits, much faster) and march only the rays it leaves;
+  /// false: march every ray (Terrain::Sampler::firstHits).
+  bool raster_ground = true;
   bool Check(std::string* why) const;
 };
 
@@ -60,10 +65,13 @@ class Renderer {
   RayHit castRay(const Eigen::Vector3d& o_w, const Eigen::Vector3d& d_w, TimeNs t_ns,
                  double pixel_angle, Terrain::Sampler& sampler) const;
   /// Casts n rays from o together (their height-field marches interleaved): the same hits as
-  /// n calls of castRay.
+  /// n calls of castRay. With a raster, ray k is sub-sample samples[k] of its frame: its
+  /// ground hit is the raster's where it has one (the rest are marched).
   void castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* d_w, const double* pixel_angle, int n,
-                TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits) const;
-  void renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out) const;
+                TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits, const GroundRaster* raster = nullptr,
+                const std::size_t* samples = nullptr) const;
+  void renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out,
+                  const GroundRaster* raster) const;
   template <class Irradiance>
   void renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v, Terrain::Sampler& sampler,
                      const Irradiance& irradiance, float* dst) const;

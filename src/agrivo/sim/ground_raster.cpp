@@ -1,0 +1,354 @@
+#include "agrivo/sim/ground_raster.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "agrivo/sim/bilinear_root.h"
+
+namespace agrivo::sim {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::int64_t kMargin = 4;      // cells around what the sparse rays see
+constexpr std::int64_t kMaxSide = 1 << 15;  // vertices along a grid's side (a cell is (i << 16) | j)
+
+struct Box {
+  double xmin = kInf, xmax = -kInf, ymin = kInf, ymax = -kInf;
+  long samples = 0;
+  void add(double x, double y) {
+    xmin = std::min(xmin, x);
+    xmax = std::max(xmax, x);
+    ymin = std::min(ymin, y);
+    ymax = std::max(ymax, y);
+  }
+};
+
+}  // namespace
+
+void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eigen::Matrix3d& R_ws,
+                         const Eigen::Vector3d& o_w, const Eigen::Vector3f* rays, const float* pixel_angle, int ss,
+                         double max_range) {
+  const int W = camera.width, H = camera.height, nss = ss * ss;
+  const std::size_t count = static_cast<std::size_t>(W) * H * nss;
+  grids_.clear();
+  cell_.assign(count, -1);
+  level_.resize(count);
+  o_ = o_w;
+  max_h_ = terrain.maxHeight();
+  min_h_ = terrain.minHeight();
+  if (terrain.isFlat()) return;
+  const int levels = std::min(terrain.options().levels, 31);
+
+  // 1. What each level's rays can see: the points where they enter and leave the height
+  // range, for the rays whose footprint asks for one level all along that range. From every
+  // kSparse-th sub-sample along each image axis and those on the image's edges: a grid too
+  // small leaves a ray near its edge without a cell, and the ray is marched.
+  constexpr int kSparse = 4;
+  Terrain::Sampler sampler(terrain);
+  std::vector<Box> boxes(static_cast<std::size_t>(levels));
+  const double oz = o_w.z();
+  const int W2 = W * ss, H2 = H * ss;
+  for (int y = 0; y < H2; y = y + kSparse < H2 || y == H2 - 1 ? y + kSparse : H2 - 1)
+    for (int x = 0; x < W2; x = x + kSparse < W2 || x == W2 - 1 ? x + kSparse : W2 - 1) {
+      const std::size_t k = static_cast<std::size_t>((y / ss) * W + x / ss) * static_cast<std::size_t>(nss) +
+                            static_cast<std::size_t>((y % ss) * ss + x % ss);
+      const Eigen::Vector3f& r = rays[k];
+      if (std::isnan(r.z())) continue;
+      // As Renderer::renderRows and castRays compute them.
+      const Eigen::Vector3d d = R_ws * r.cast<double>();
+      if (!(d.z() < -1e-12)) continue;
+      const double fa = static_cast<double>(pixel_angle[k / static_cast<std::size_t>(nss)]) /
+                        std::sqrt(std::max(-d.z(), 1e-3));
+      const double inv_dz = 1.0 / d.z();
+      const double t_top = std::max(0.0, (max_h_ - oz) * inv_dz);
+      const double t_bot = std::min(max_range, (min_h_ - oz) * inv_dz);
+      if (!(t_top < t_bot)) continue;
+      const int l = static_cast<int>(sampler.levelFor(t_top * fa));
+      if (l != static_cast<int>(sampler.levelFor(t_bot * fa)) || l >= levels) continue;
+      Box& b = boxes[static_cast<std::size_t>(l)];
+      b.samples += kSparse * kSparse;
+      b.add(o_w.x() + t_top * d.x(), o_w.y() + t_top * d.y());
+      b.add(o_w.x() + t_bot * d.x(), o_w.y() + t_bot * d.y());
+    }
+
+  // 2. Each level's vertex grid: heights from the tiles, projected.
+  const int n = terrain.options().tile_texels;
+  const int stride = n + 1;
+  int shift = 0;
+  while ((1 << shift) < n) ++shift;
+  const std::int64_t mask = n - 1;
+  std::size_t total = 0;
+  for (int l = 0; l < levels; ++l) {
+    const Box& b = boxes[static_cast<std::size_t>(l)];
+    if (b.samples < options_.min_samples) continue;
+    Grid g;
+    g.level = l;
+    g.texel = terrain.finestTexel() * std::ldexp(1.0, l);
+    g.inv_texel = 1.0 / g.texel;
+    // Cell (i, j) spans vertices i .. i + 1 (grid coordinate x / texel - 0.5), one cell of margin.
+    g.i0 = static_cast<std::int64_t>(std::floor(b.xmin * g.inv_texel - 0.5)) - kMargin;
+    g.j0 = static_cast<std::int64_t>(std::floor(b.ymin * g.inv_texel - 0.5)) - kMargin;
+    const auto i1 = static_cast<std::int64_t>(std::floor(b.xmax * g.inv_texel - 0.5)) + kMargin + 1;
+    const auto j1 = static_cast<std::int64_t>(std::floor(b.ymax * g.inv_texel - 0.5)) + kMargin + 1;
+    const double vertices = static_cast<double>(i1 - g.i0 + 1) * static_cast<double>(j1 - g.j0 + 1);
+    if (!(vertices <= options_.max_vertices_per_sample * static_cast<double>(b.samples)) ||
+        static_cast<double>(total) + vertices > 1e9 || i1 - g.i0 + 1 > kMaxSide || j1 - g.j0 + 1 > kMaxSide)
+      continue;
+    g.gx = o_w.x() * g.inv_texel - 0.5 - static_cast<double>(g.i0);
+    g.gy = o_w.y() * g.inv_texel - 0.5 - static_cast<double>(g.j0);
+    g.ni = static_cast<int>(i1 - g.i0 + 1);
+    g.nj = static_cast<int>(j1 - g.j0 + 1);
+    g.base = total;
+    total += static_cast<std::size_t>(g.ni) * static_cast<std::size_t>(g.nj);
+    grids_.push_back(g);
+  }
+  if (grids_.empty()) return;
+  heights_.resize(total);
+  pu_.resize(total);
+  pv_.resize(total);
+  pw_.resize(total);
+  const Eigen::Matrix3d R_sw = R_ws.transpose();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const bool pinhole = camera.model == DistortionModel::kNone;
+  // Whether the box of vertices [ia, ib) x [ja, jb) (texel indices), heights [z0, z1], may be
+  // seen: its corners' projections (a corner behind the camera or outside the lens model
+  // counts as seen) span a box that meets the image, with a margin for the lens's curvature.
+  auto boxInView = [&](std::int64_t ia, std::int64_t ib, std::int64_t ja, std::int64_t jb, double texel, double z0,
+                       double z1) {
+    double lo_u = kInf, hi_u = -kInf, lo_v = kInf, hi_v = -kInf;
+    for (const std::int64_t i : {ia, ib})
+      for (const std::int64_t j : {ja, jb})
+        for (const double z : {z0, z1}) {
+          const Eigen::Vector3d p_c =
+              R_sw * (Eigen::Vector3d((static_cast<double>(i) + 0.5) * texel, (static_cast<double>(j) + 0.5) * texel, z) - o_w);
+          Eigen::Vector2d uv;
+          if (!camera.project(p_c, &uv)) return true;
+          lo_u = std::min(lo_u, uv.x());
+          hi_u = std::max(hi_u, uv.x());
+          lo_v = std::min(lo_v, uv.y());
+          hi_v = std::max(hi_v, uv.y());
+        }
+    const double margin = 0.05 * (W + H);
+    return hi_u >= -margin && lo_u <= W + margin && hi_v >= -margin && lo_v <= H + margin;
+  };
+  for (const Grid& g : grids_) {
+    // Tile by tile: each tile's part of the grid read from it, unless the tile's box (its
+    // square, from the terrain's lowest point to the tile's highest) projects outside the
+    // image (a bounding box of the grid holds many such tiles under a tilted camera).
+    for (std::int64_t ti = g.i0 >> shift; ti <= (g.i0 + g.ni - 1) >> shift; ++ti)
+      for (std::int64_t tj = g.j0 >> shift; tj <= (g.j0 + g.nj - 1) >> shift; ++tj) {
+        const std::int64_t ia = std::max(g.i0, ti << shift), ib = std::min(g.i0 + g.ni, (ti + 1) << shift);
+        const std::int64_t ja = std::max(g.j0, tj << shift), jb = std::min(g.j0 + g.nj, (tj + 1) << shift);
+        auto clear = [&] {
+          for (std::int64_t i = ia; i < ib; ++i)
+            for (std::int64_t j = ja; j < jb; ++j)
+              pu_[g.base + static_cast<std::size_t>(i - g.i0) * static_cast<std::size_t>(g.nj) +
+                  static_cast<std::size_t>(j - g.j0)] = nan;
+        };
+        if (!boxInView(ia, ib, ja, jb, g.texel, min_h_, max_h_)) {
+          clear();
+          continue;
+        }
+        const auto tile = terrain.tile(g.level, ti, tj);
+        if (!boxInView(ia, ib, ja, jb, g.texel, min_h_, static_cast<double>(tile->max_height))) {
+          clear();
+          continue;
+        }
+        for (std::int64_t i = ia; i < ib; ++i) {
+          const float* col = tile->height.data() + static_cast<std::size_t>(i & mask) * static_cast<std::size_t>(stride);
+          // The vertex in the camera frame: R_sw (p - o), linear in x, y and the height.
+          const Eigen::Vector3d p_i = R_sw.col(0) * ((static_cast<double>(i) + 0.5) * g.texel) - R_sw * o_w;
+          std::size_t q = g.base + static_cast<std::size_t>(i - g.i0) * static_cast<std::size_t>(g.nj) +
+                          static_cast<std::size_t>(ja - g.j0);
+          for (std::int64_t j = ja; j < jb; ++j, ++q) {
+            const float h = col[j & mask];
+            heights_[q] = h;
+            const Eigen::Vector3d p_c =
+                p_i + R_sw.col(1) * ((static_cast<double>(j) + 0.5) * g.texel) + R_sw.col(2) * static_cast<double>(h);
+            if (!(p_c.z() > 0.0)) {
+              pu_[q] = nan;
+              continue;
+            }
+            const double iz = 1.0 / p_c.z();
+            Eigen::Vector2d uv;
+            if (pinhole) {
+              uv = Eigen::Vector2d(camera.fx * (p_c.x() * iz) + camera.cx, camera.fy * (p_c.y() * iz) + camera.cy);
+            } else if (!camera.project(p_c, &uv)) {
+              pu_[q] = nan;
+              continue;
+            }
+            // Sub-sample coordinates: sub-sample (X, Y) lies at pixel ((X + 0.5) / ss - 0.5, ...).
+            pu_[q] = static_cast<float>((uv.x() + 0.5) * ss - 0.5);
+            pv_[q] = static_cast<float>((uv.y() + 0.5) * ss - 0.5);
+            pw_[q] = static_cast<float>(iz);
+          }
+        }
+      }
+  }
+
+  // 3. The cells, two triangles each, into the sub-samples of their level (nearest wins).
+  depth_.assign(count, 0.f);
+  std::vector<std::size_t> col_index(static_cast<std::size_t>(W2)), row_index(static_cast<std::size_t>(H2));
+  for (int x = 0; x < W2; ++x)
+    col_index[static_cast<std::size_t>(x)] = static_cast<std::size_t>((x / ss) * nss + x % ss);
+  for (int y = 0; y < H2; ++y)
+    row_index[static_cast<std::size_t>(y)] = static_cast<std::size_t>((y / ss) * W) * nss + static_cast<std::size_t>((y % ss) * ss);
+  constexpr float kEdge = -1e-4f;  // a sample on an edge shared by two triangles goes to both
+  for (std::size_t gi = 0; gi < grids_.size(); ++gi) {
+    const Grid& g = grids_[gi];
+    const auto slot = static_cast<std::uint8_t>(gi);
+    const auto nj = static_cast<std::size_t>(g.nj);
+    for (int ai = 0; ai + 1 < g.ni; ++ai)
+      for (int aj = 0; aj + 1 < g.nj; ++aj) {
+        // The cell's corners a (i, j), b (i + 1, j), c (i + 1, j + 1), d (i, j + 1): triangles
+        // abc and acd, drawn together over the cell's bounding box.
+        const std::size_t qa = g.base + static_cast<std::size_t>(ai) * nj + static_cast<std::size_t>(aj);
+        const std::size_t qb = qa + nj, qc = qb + 1, qd = qa + 1;
+        const float ax = pu_[qa], ay = pv_[qa], bx = pu_[qb], by = pv_[qb];
+        const float cx = pu_[qc], cy = pv_[qc], dx = pu_[qd], dy = pv_[qd];
+        const float lo_x = std::min(std::min(ax, bx), std::min(cx, dx)), hi_x = std::max(std::max(ax, bx), std::max(cx, dx));
+        const float lo_y = std::min(std::min(ay, by), std::min(cy, dy)), hi_y = std::max(std::max(ay, by), std::max(cy, dy));
+        // (Also false for a corner that did not project: NaN.)
+        if (!(hi_x >= 0.f && lo_x <= static_cast<float>(W2 - 1) && hi_y >= 0.f && lo_y <= static_cast<float>(H2 - 1)))
+          continue;
+        const float area1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+        const float area2 = (cx - ax) * (dy - ay) - (cy - ay) * (dx - ax);
+        const bool ok1 = std::fabs(area1) > 1e-12f, ok2 = std::fabs(area2) > 1e-12f;
+        if (!ok1 && !ok2) continue;
+        const float i1 = ok1 ? 1.f / area1 : 0.f, i2 = ok2 ? 1.f / area2 : 0.f;
+        // (Truncation: the floor of a non-negative coordinate; a column or row of samples
+        // outside the cell at most, which the weights reject.)
+        const int x0 = std::max(0, static_cast<int>(lo_x)), x1 = std::min(W2 - 1, static_cast<int>(hi_x));
+        const int y0 = std::max(0, static_cast<int>(lo_y)), y1 = std::min(H2 - 1, static_cast<int>(hi_y));
+        const float wa = pw_[qa], wb = pw_[qb], wc = pw_[qc], wd = pw_[qd];
+        const auto id = static_cast<std::int32_t>((ai << 16) | aj);
+        // Barycentric weights, linear in the sample position: of a and b in abc (the rest is
+        // c's), of a and d in acd (the rest is c's); their steps along x.
+        const float s1a = ok1 ? (by - cy) * i1 : 0.f, s1b = ok1 ? (cy - ay) * i1 : 0.f;
+        const float s2a = ok2 ? (cy - dy) * i2 : 0.f, s2d = ok2 ? (ay - cy) * i2 : 0.f;
+        // ... and along y; at the first column, first row.
+        const float t1a = ok1 ? (cx - bx) * i1 : 0.f, t1b = ok1 ? (ax - cx) * i1 : 0.f;
+        const float t2a = ok2 ? (dx - cx) * i2 : 0.f, t2d = ok2 ? (cx - ax) * i2 : 0.f;
+        const auto fx = static_cast<float>(x0), fy0 = static_cast<float>(y0);
+        float r1a = ok1 ? ((bx - fx) * (cy - fy0) - (by - fy0) * (cx - fx)) * i1 : -1.f;
+        float r1b = ok1 ? ((cx - fx) * (ay - fy0) - (cy - fy0) * (ax - fx)) * i1 : -1.f;
+        float r2a = ok2 ? ((cx - fx) * (dy - fy0) - (cy - fy0) * (dx - fx)) * i2 : -1.f;
+        float r2d = ok2 ? ((ax - fx) * (cy - fy0) - (ay - fy0) * (cx - fx)) * i2 : -1.f;
+        for (int y = y0; y <= y1; ++y, r1a += t1a, r1b += t1b, r2a += t2a, r2d += t2d) {
+          float l1a = r1a, l1b = r1b, l2a = r2a, l2d = r2d;
+          const std::size_t row = row_index[static_cast<std::size_t>(y)];
+          for (int x = x0; x <= x1; ++x, l1a += s1a, l1b += s1b, l2a += s2a, l2d += s2d) {
+            float w;
+            if (l1a >= kEdge && l1b >= kEdge && 1.f - l1a - l1b >= kEdge)
+              w = wc + l1a * (wa - wc) + l1b * (wb - wc);
+            else if (l2a >= kEdge && l2d >= kEdge && 1.f - l2a - l2d >= kEdge)
+              w = wc + l2a * (wa - wc) + l2d * (wd - wc);
+            else
+              continue;
+            const std::size_t k = row + col_index[static_cast<std::size_t>(x)];
+            if (!(w > depth_[k])) continue;
+            depth_[k] = w;
+            cell_[k] = id;
+            level_[k] = slot;
+          }
+        }
+      }
+  }
+}
+
+std::size_t GroundRaster::covered() const {
+  return static_cast<std::size_t>(std::count_if(cell_.begin(), cell_.end(), [](std::int32_t c) { return c >= 0; }));
+}
+
+bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint_angle, double t_end,
+                       const Terrain::Sampler& sampler, Terrain::Sampler::SurfaceHit* out) const {
+  if (k >= cell_.size()) return false;
+  const std::int32_t id = cell_[k];
+  if (id < 0) return false;
+  const Grid& g = grids_[level_[k]];
+  std::int64_t ai = id >> 16, aj = id & 0xFFFF;
+  const double oz = o_.z(), dz = d.z();
+  const double inv_dz = 1.0 / dz;
+  const double t_top = std::max(0.0, (max_h_ - oz) * inv_dz);
+  const double t_bot = (min_h_ - oz) * inv_dz;
+  // The march would cross this ray's relief at the grid's level all along it (as build()
+  // assumed from its neighbours) only if its footprint asks for that level at both ends.
+  if (static_cast<int>(sampler.levelFor(t_top * footprint_angle)) != g.level ||
+      static_cast<int>(sampler.levelFor(std::min(t_bot, t_end) * footprint_angle)) != g.level)
+    return false;
+  const double du = d.x() * g.inv_texel, dw = d.y() * g.inv_texel;
+  // The ray in the grid's coordinates (vertex (i0, j0) at 0): g(t) = (gx + t du, gy + t dw).
+  const double gx = g.gx, gy = g.gy;
+  // Where the ray enters and leaves the cell's column along each axis (a 2D DDA, walked
+  // backwards below).
+  const int sx = du > 0.0 ? 1 : -1, sy = dw > 0.0 ? 1 : -1;
+  double enter_x = -kInf, exit_x = kInf, step_x = kInf, enter_y = -kInf, exit_y = kInf, step_y = kInf;
+  if (du != 0.0) {
+    const double inv = 1.0 / du;
+    step_x = std::fabs(inv);
+    enter_x = (static_cast<double>(ai + (sx > 0 ? 0 : 1)) - gx) * inv;
+    exit_x = enter_x + step_x;
+  }
+  if (dw != 0.0) {
+    const double inv = 1.0 / dw;
+    step_y = std::fabs(inv);
+    enter_y = (static_cast<double>(aj + (sy > 0 ? 0 : 1)) - gy) * inv;
+    exit_y = enter_y + step_y;
+  }
+  const double ta = std::max(t_top, std::max(enter_x, enter_y));
+  const double tb = std::min(t_bot, std::min(exit_x, exit_y));
+  if (!(ta < tb)) return false;
+  const float* h = heights_.data();
+  const auto nj = static_cast<std::size_t>(g.nj);
+  // The crossing in cell (ci, cj) over [t0, t1]: tau after t0 (-1: none, 0: it enters below).
+  double e10 = 0.0, e01 = 0.0, kk = 0.0, ua = 0.0, wa = 0.0;
+  auto cross = [&](std::int64_t ci, std::int64_t cj, double t0, double t1) {
+    const float* c = h + g.base + static_cast<std::size_t>(ci) * nj + static_cast<std::size_t>(cj);
+    const float h00 = c[0], h10 = c[nj], h01 = c[1], h11 = c[nj + 1];
+    if (oz + t1 * dz > static_cast<double>(std::max(std::max(h00, h10), std::max(h01, h11)))) return -2.0;
+    const auto v00 = static_cast<double>(h00), v10 = static_cast<double>(h10);
+    const auto v01 = static_cast<double>(h01), v11 = static_cast<double>(h11);
+    ua = gx + t0 * du - static_cast<double>(ci);
+    wa = gy + t0 * dw - static_cast<double>(cj);
+    e10 = v10 - v00;
+    e01 = v01 - v00;
+    kk = v00 - v10 - v01 + v11;
+    const double f0 = oz + t0 * dz - (v00 + e10 * ua + e01 * wa + kk * ua * wa);
+    if (f0 <= 0.0) return 0.0;
+    const double f1 = dz - (e10 + kk * wa) * du - (e01 + kk * ua) * dw;
+    const double f2 = -kk * du * dw;
+    return firstBilinearRoot(f0, f1, f2, t1 - t0);
+  };
+  const double tau = cross(ai, aj, ta, tb);
+  // No crossing here, or the ray enters this cell below its surface (it crossed before).
+  if (tau < 0.0 || (tau == 0.0 && ta > t_top)) return false;
+  const double c_e10 = e10, c_e01 = e01, c_kk = kk, c_ua = ua, c_wa = wa;
+  // The cells crossed just before this one: a crossing there is in front.
+  double t_in = ta;
+  for (int back = 0; back < options_.check_back && t_in > t_top; ++back) {
+    // The neighbour across the face the ray entered through.
+    if (enter_x >= enter_y) {
+      ai -= sx;
+      exit_x = enter_x;
+      enter_x -= step_x;
+    } else {
+      aj -= sy;
+      exit_y = enter_y;
+      enter_y -= step_y;
+    }
+    if (ai < 0 || aj < 0 || ai + 1 >= g.ni || aj + 1 >= g.nj) return false;  // off the grid: march it
+    const double pa = std::max(t_top, std::max(enter_x, enter_y));
+    if (!(pa < t_in)) break;
+    const double b = cross(ai, aj, pa, t_in);
+    if (b >= 0.0) return false;
+    if (b == -2.0) break;  // the ray passes wholly above this cell
+    t_in = pa;
+  }
+  out->t = ta + tau;
+  out->dzdx = (c_e10 + c_kk * (c_wa + tau * dw)) * g.inv_texel;
+  out->dzdy = (c_e01 + c_kk * (c_ua + tau * du)) * g.inv_texel;
+  return true;
+}
+
+}  // namespace agrivo::sim

@@ -1,0 +1,86 @@
+#pragma once
+// GroundRaster: which bilinear cell of a height field each sub-sample of a frame sees, found
+// by rasterizing the cells instead of marching every ray (Terrain::Sampler::firstHits), and
+// the ray's exact crossing with that cell's surface.
+//
+// For one frame (camera pose, the renderer's sub-sample rays):
+//  1. Each sub-sample ray's mip level: the march crosses the relief at the level of the
+//     footprint t * angle, which grows along the ray; a ray whose footprint asks for the same
+//     level where it enters the terrain's height range (maxHeight) and where it leaves it
+//     (minHeight, or the render range) is crossed at that level all the way. Other rays are
+//     left to the march.
+//  2. Per level, the grid vertices over what its rays can see are projected with the camera
+//     model, and each bilinear cell is drawn as two triangles into a buffer of sub-samples
+//     with a depth test (on 1 / depth, interpolated affinely in the image).
+//  3. hit(): the ray's first crossing with the bilinear surface of the cell found (the same
+//     quadratic as the march solves), after checking the cells the ray crossed just before
+//     it (options.check_back of them): where the two triangles and the bilinear surface
+//     disagree on which cell is in front, the cell in front is one of those. A ray with no
+//     cell, no crossing in it, or a crossing in a cell before it is left to the march.
+// So the hits are the march's, but for rays grazing a cell more than check_back cells before
+// the one the triangles show (docs/simulator.md, "Visibility by rasterization").
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "agrivo/camera/camera.h"
+#include "agrivo/sim/terrain.h"
+
+namespace agrivo::sim {
+
+struct GroundRasterOptions {
+  int check_back = 3;  ///< cells before the one found, along the ray, checked for a crossing
+  /// A level whose vertex grid has more than this many vertices per sub-sample seeing it is
+  /// left to the march. Drawing a cell costs about what marching two or three rays does, so
+  /// the raster pays where cells are larger than sub-samples: where the footprint is finer
+  /// than the finest level (the downward rig's ground), not where each level is used at its
+  /// own footprint (a tilted camera's receding ground: a vertex or more per sub-sample).
+  double max_vertices_per_sample = 1.0;
+  /// A level seen by fewer sub-samples than this is left to the march.
+  int min_samples = 256;
+};
+
+class GroundRaster {
+ public:
+  explicit GroundRaster(GroundRasterOptions options = {}) : options_(options) {}
+
+  /// The visibility of one frame. rays[k] (camera frame, unit; z = NaN: none) is sub-sample
+  /// k = (v * width + u) * ss^2 + sy * ss + sx of pixel (u, v) (the Renderer's order), seen
+  /// from o_w with R_ws (world from camera); pixel_angle[v * width + u] is the angle of one
+  /// sub-sample; max_range bounds the rays. A flat terrain has no cells: every ray is marched.
+  void build(const Terrain& terrain, const Camera& camera, const Eigen::Matrix3d& R_ws, const Eigen::Vector3d& o_w,
+             const Eigen::Vector3f* rays, const float* pixel_angle, int ss, double max_range);
+
+  /// The first crossing of sub-sample k's ray (from o_w, direction d_w = R_ws rays[k] in
+  /// double; up to t_end) with the height field, where the raster found its cell and the
+  /// ray's footprint angle (as firstHits takes it) asks for the cell's level all along the
+  /// ray; false: march the ray. sampler: any of the terrain's (for its levelFor).
+  bool hit(std::size_t k, const Eigen::Vector3d& d_w, double footprint_angle, double t_end,
+           const Terrain::Sampler& sampler, Terrain::Sampler::SurfaceHit* out) const;
+
+  /// Sub-samples whose cell the last build() found (for tests and benchmarks).
+  std::size_t covered() const;
+
+ private:
+  struct Grid {
+    int level = 0;
+    double texel = 0.0, inv_texel = 0.0;
+    std::int64_t i0 = 0, j0 = 0;  // first vertex (texel index at the level)
+    int ni = 0, nj = 0;           // vertices along x and y
+    std::size_t base = 0;         // first vertex in heights_
+    double gx = 0.0, gy = 0.0;    // the camera centre in the grid's coordinates (vertex (i0, j0) at 0)
+  };
+  GroundRasterOptions options_;
+  std::vector<Grid> grids_;
+  std::vector<float> heights_;        // every grid's vertex heights, x-major (i * nj + j)
+  std::vector<float> pu_, pv_, pw_;   // projected vertices: sub-sample coordinates, 1 / depth
+  std::vector<float> depth_;          // per sub-sample: 1 / depth of the nearest cell drawn
+  std::vector<std::int32_t> cell_;    // per sub-sample: its cell (i << 16) | j in its level's
+                                      // grid, or -1
+  std::vector<std::uint8_t> level_;   // per sub-sample with a cell: its grid in grids_
+  Eigen::Vector3d o_ = Eigen::Vector3d::Zero();
+  double max_h_ = 0.0, min_h_ = 0.0;
+};
+
+}  // namespace agrivo::sim

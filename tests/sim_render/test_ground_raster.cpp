@@ -1,0 +1,165 @@
+// GroundRaster (rasterized visibility of a height field) against the ray march it stands in for.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "agrivo/sim/ground_raster.h"
+#include "agrivo/sim/material_library.h"
+#include "render_fixtures.h"
+
+namespace agrivo::sim::test {
+namespace {
+
+// The renderer's sub-sample rays (camera frame, rounded to float) and per-pixel sub-sample
+// angles, in its order (Renderer's constructor).
+struct Rays {
+  std::vector<Eigen::Vector3f> dirs;
+  std::vector<float> angle;
+};
+Rays raysOf(const Camera& c, int ss) {
+  Rays r;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 0; v < c.height; ++v)
+    for (int u = 0; u < c.width; ++u) {
+      for (int sy = 0; sy < ss; ++sy)
+        for (int sx = 0; sx < ss; ++sx) {
+          Eigen::Vector3d ray;
+          if (c.unproject({u - 0.5 + (sx + 0.5) / ss, v - 0.5 + (sy + 0.5) / ss}, &ray))
+            r.dirs.push_back(ray.cast<float>());
+          else
+            r.dirs.emplace_back(nan, nan, nan);
+        }
+      Eigen::Vector3d r0, r1;
+      double ang = 1.0 / c.fx;
+      if (c.unproject({u - 0.5, v + 0.0}, &r0) && c.unproject({u + 0.5, v + 0.0}, &r1))
+        ang = std::acos(std::clamp(r0.dot(r1), -1.0, 1.0));
+      r.angle.push_back(static_cast<float>(ang / ss));
+    }
+  return r;
+}
+
+struct Agreement {
+  long samples = 0, covered = 0, same = 0, differ = 0;
+};
+
+// Every sub-sample's hit from the raster, where it gives one, against the march's.
+Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws, const GroundRasterOptions& options) {
+  constexpr int ss = 2;
+  const Rays rays = raysOf(cam, ss);
+  GroundRaster raster(options);
+  const Eigen::Matrix3d R = T_ws.rotation();
+  const Eigen::Vector3d o = T_ws.translation();
+  raster.build(*scene.ground, cam, R, o, rays.dirs.data(), rays.angle.data(), ss, scene.max_range_m);
+  Terrain::Sampler sampler(*scene.ground);
+  Agreement a;
+  for (std::size_t k = 0; k < rays.dirs.size(); ++k) {
+    if (std::isnan(rays.dirs[k].z())) continue;
+    ++a.samples;
+    const Eigen::Vector3d d = R * rays.dirs[k].cast<double>();
+    const double fa = static_cast<double>(rays.angle[k / (ss * ss)]) / std::sqrt(std::max(-d.z(), 1e-3));
+    Terrain::Sampler::SurfaceHit h;
+    if (!raster.hit(k, d, fa, scene.max_range_m, sampler, &h)) continue;
+    ++a.covered;
+    const Terrain::Sampler::SurfaceHit m = sampler.firstHit(o, d, 0.0, scene.max_range_m, fa);
+    if (m.t > 0.0 && std::fabs(h.t - m.t) < 1e-9 && std::fabs(h.dzdx - m.dzdx) < 1e-6 && std::fabs(h.dzdy - m.dzdy) < 1e-6)
+      ++a.same;
+    else
+      ++a.differ;
+  }
+  EXPECT_GE(raster.covered(), static_cast<std::size_t>(a.covered));
+  return a;
+}
+
+std::shared_ptr<Scene> materialScene(const std::string& name) {
+  auto scene = std::make_shared<Scene>();
+  scene->ground = std::make_shared<Terrain>(makeMaterial(name, 1));
+  return scene;
+}
+
+}  // namespace
+
+// Under the downward rig, the raster finds nearly every sub-sample's cell, and its hits are
+// the march's (the same crossing to 1e-9 m and the same gradient) but for a few rays grazing
+// a cell in front of the one the triangles show (2e-4 of them on grass, at most 1.3e-5
+// on the other materials here). Checking the cells before the one found is what catches most
+// of those.
+TEST(GroundRaster, HitsAreTheMarchsUnderTheDownwardRig) {
+  // The middle of seed 001's camera (its focal length, so its footprints and levels).
+  Camera cam = downCamera();
+  cam.width = 320;
+  cam.height = 240;
+  cam.cx = 159.5;
+  cam.cy = 119.5;
+  long differ_checked = 0, differ_unchecked = 0;
+  // (Sand's texels are finer than the sub-samples: the raster leaves it to the march.)
+  for (const char* name : {"soil", "sugar_beet", "sugar_beet_weeds_uneven", "grass", "weeds", "gravel"}) {
+    auto scene = materialScene(name);
+    const SE3d T_ws = SE3d::fromYaw(0.4, {0.31, -0.17, 0.0}) * downMount();
+    const Agreement a = compare(*scene, cam, T_ws, GroundRasterOptions());
+    EXPECT_GT(a.covered, 0.95 * static_cast<double>(a.samples)) << name;
+    EXPECT_LT(static_cast<double>(a.differ), 1e-3 * static_cast<double>(a.covered)) << name << ": " << a.differ;
+    differ_checked += a.differ;
+    GroundRasterOptions unchecked;
+    unchecked.check_back = 0;
+    differ_unchecked += compare(*scene, cam, T_ws, unchecked).differ;
+  }
+  EXPECT_GT(differ_unchecked, 2 * differ_checked + 5);
+}
+
+// A tilted camera uses each level at its own footprint: a cell is no larger than a sub-sample
+// and drawing it would cost more than marching, so the raster leaves every ray to the march.
+TEST(GroundRaster, LeavesTheTiltedRigToTheMarch) {
+  auto scene = analyticScene(3, 0.08);
+  const Camera cam = monoCamera().scaled(320, 240);
+  const Agreement a = compare(*scene, cam, monoMount(), GroundRasterOptions());
+  EXPECT_EQ(a.covered, 0);
+  RenderOptions on, off;
+  off.raster_ground = false;
+  const cv::Mat x = Renderer(scene, cam, monoMount(), on).renderRadiance(SE3d(), 0);
+  const cv::Mat y = Renderer(scene, cam, monoMount(), off).renderRadiance(SE3d(), 0);
+  EXPECT_EQ(cv::norm(x, y, cv::NORM_INF), 0.0);
+}
+
+// Frames rendered with the raster differ from the march's in fewer than 1 pixel in 2000, also with
+// a box standing on the ground and in two threads (which share one frame's raster).
+TEST(GroundRaster, FramesAreTheMarchsButForAFewPixels) {
+  auto scene = materialScene("sugar_beet_weeds_uneven");
+  BoxObject box;
+  box.name = "post";
+  box.min_w = {0.02, 0.02, -0.3};
+  box.max_w = {0.08, 0.06, 0.2};
+  box.albedo = 0.8;
+  scene->boxes.push_back(box);
+  const Camera cam = downCamera();
+  RenderOptions on, off, two;
+  off.raster_ground = false;
+  two.threads = 2;
+  const SE3d pose = SE3d::fromYaw(-0.2, {0.05, 0.02, 0.0});
+  const cv::Mat a = Renderer(scene, cam, downMount(), on).renderRadiance(pose, 0);
+  const cv::Mat b = Renderer(scene, cam, downMount(), off).renderRadiance(pose, 0);
+  const cv::Mat c = Renderer(scene, cam, downMount(), two).renderRadiance(pose, 0);
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  const int changed = cv::countNonZero(diff > 1e-6);
+  EXPECT_LT(changed, static_cast<int>(5e-4 * static_cast<double>(a.total()))) << changed << " pixels differ";
+  EXPECT_EQ(cv::norm(a, c, cv::NORM_INF), 0.0);
+}
+
+TEST(GroundRaster, FlatGroundAndUnknownSamplesAreLeftToTheMarch) {
+  auto flat = analyticScene(5);
+  const Camera cam = downCamera().scaled(160, 120);
+  const Rays rays = raysOf(cam, 2);
+  GroundRaster raster;
+  const SE3d T_ws = downMount();
+  raster.build(*flat->ground, cam, T_ws.rotation(), T_ws.translation(), rays.dirs.data(), rays.angle.data(), 2,
+               flat->max_range_m);
+  EXPECT_EQ(raster.covered(), 0u);
+  Terrain::Sampler sampler(*flat->ground);
+  Terrain::Sampler::SurfaceHit h;
+  EXPECT_FALSE(raster.hit(0, Eigen::Vector3d(0, 0, -1), 1e-3, 10.0, sampler, &h));
+  EXPECT_FALSE(raster.hit(rays.dirs.size() + 10, Eigen::Vector3d(0, 0, -1), 1e-3, 10.0, sampler, &h));
+}
+
+}  // namespace agrivo::sim::test
