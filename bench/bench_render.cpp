@@ -26,11 +26,13 @@ Camera camera640(double f) {
 
 enum Rig { kDown = 0, kMono = 1 };
 
-void renderLoop(benchmark::State& state, MaterialPtr material, Rig rig, int threads, bool moving = true) {
+void renderLoop(benchmark::State& state, MaterialPtr material, Rig rig, int threads, bool moving = true,
+                bool raster_ground = true) {
   auto scene = std::make_shared<Scene>();
   scene->ground = std::make_shared<Terrain>(material);
   RenderOptions opt;
   opt.threads = threads;
+  opt.raster_ground = raster_ground;
   const Camera cam = rig == kDown ? camera640(574.0) : camera640(535.0);
   const SE3d T_BS = rig == kDown ? cameraMountPose(0, 0, 0.453, kPi / 2) : cameraMountPose(0.2, 0, 0.9, deg2rad(20));
   Renderer r(scene, cam, T_BS, opt);
@@ -78,4 +80,11 @@ void BM_Static(benchmark::State& s, const char* name) {
 }
 BENCHMARK_CAPTURE(BM_Static, soil, "soil")->ArgsProduct({{kDown, kMono}})->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Static, sugar_beet, "sugar_beet")->ArgsProduct({{kMono}})->Unit(benchmark::kMillisecond);
+// The downward height fields with every ray marched (RenderOptions::raster_ground off), to
+// compare with BM_Flat and BM_Static above in the same run.
+void BM_March(benchmark::State& s, const char* name) {
+  renderLoop(s, makeMaterial(name, 1), kDown, 1, s.range(0) != 0, false);
+}
+BENCHMARK_CAPTURE(BM_March, soil, "soil")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_March, sugar_beet_weeds_uneven, "sugar_beet_weeds_uneven")->Arg(1)->Unit(benchmark::kMillisecond);
 }  // namespace

@@ -81,10 +81,11 @@ std::shared_ptr<Scene> materialScene(const std::string& name) {
 }  // namespace
 
 // Under the downward rig, the raster finds nearly every sub-sample's cell, and its hits are
-// the march's (the same crossing to 1e-9 m and the same gradient) but for a few rays grazing
-// a cell in front of the one the triangles show (2e-4 of them on grass, at most 1.3e-5
-// on the other materials here). Checking the cells before the one found is what catches most
-// of those.
+// the march's (the same crossing to 1e-9 m and the same gradient): 0-2 rays in 300,000
+// differ on these materials. That rests on splitting each cell along the diagonal that keeps
+// its triangles above its surface: split always along one diagonal, the triangles miss the
+// top of cells whose surface bulges above them, and on grass's blades 238 rays in 300,000
+// see a cell behind.
 TEST(GroundRaster, HitsAreTheMarchsUnderTheDownwardRig) {
   // The middle of seed 001's camera (its focal length, so its footprints and levels).
   Camera cam = downCamera();
@@ -92,20 +93,20 @@ TEST(GroundRaster, HitsAreTheMarchsUnderTheDownwardRig) {
   cam.height = 240;
   cam.cx = 159.5;
   cam.cy = 119.5;
-  long differ_checked = 0, differ_unchecked = 0;
+  long differ = 0, differ_one_diagonal = 0;
   // (Sand's texels are finer than the sub-samples: the raster leaves it to the march.)
   for (const char* name : {"soil", "sugar_beet", "sugar_beet_weeds_uneven", "grass", "weeds", "gravel"}) {
     auto scene = materialScene(name);
     const SE3d T_ws = SE3d::fromYaw(0.4, {0.31, -0.17, 0.0}) * downMount();
     const Agreement a = compare(*scene, cam, T_ws, GroundRasterOptions());
     EXPECT_GT(a.covered, 0.95 * static_cast<double>(a.samples)) << name;
-    EXPECT_LT(static_cast<double>(a.differ), 1e-3 * static_cast<double>(a.covered)) << name << ": " << a.differ;
-    differ_checked += a.differ;
-    GroundRasterOptions unchecked;
-    unchecked.check_back = 0;
-    differ_unchecked += compare(*scene, cam, T_ws, unchecked).differ;
+    EXPECT_LE(static_cast<double>(a.differ), 1e-5 * static_cast<double>(a.covered)) << name << ": " << a.differ;
+    differ += a.differ;
+    GroundRasterOptions one_diagonal;
+    one_diagonal.conservative_diagonal = false;
+    differ_one_diagonal += compare(*scene, cam, T_ws, one_diagonal).differ;
   }
-  EXPECT_GT(differ_unchecked, 2 * differ_checked + 5);
+  EXPECT_GT(differ_one_diagonal, 10 * differ + 10) << differ_one_diagonal << " against " << differ;
 }
 
 // A tilted camera uses each level at its own footprint: a cell is no larger than a sub-sample
@@ -122,7 +123,7 @@ TEST(GroundRaster, LeavesTheTiltedRigToTheMarch) {
   EXPECT_EQ(cv::norm(x, y, cv::NORM_INF), 0.0);
 }
 
-// Frames rendered with the raster differ from the march's in fewer than 1 pixel in 2000, also with
+// Frames rendered with the raster are the march's (no pixel differs by 1e-6 here), also with
 // a box standing on the ground and in two threads (which share one frame's raster).
 TEST(GroundRaster, FramesAreTheMarchsButForAFewPixels) {
   auto scene = materialScene("sugar_beet_weeds_uneven");
@@ -143,7 +144,7 @@ TEST(GroundRaster, FramesAreTheMarchsButForAFewPixels) {
   cv::Mat diff;
   cv::absdiff(a, b, diff);
   const int changed = cv::countNonZero(diff > 1e-6);
-  EXPECT_LT(changed, static_cast<int>(5e-4 * static_cast<double>(a.total()))) << changed << " pixels differ";
+  EXPECT_LE(changed, 3) << changed << " pixels differ";
   EXPECT_EQ(cv::norm(a, c, cv::NORM_INF), 0.0);
 }
 

@@ -10,6 +10,7 @@ namespace agrivo::sim {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kForward = 16;  // cells walked forward from the one found (GroundRaster::hit)
 constexpr std::int64_t kMargin = 4;      // cells around what the sparse rays see
 constexpr std::int64_t kMaxSide = 1 << 15;  // vertices along a grid's side (a cell is (i << 16) | j)
 
@@ -201,12 +202,19 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     const auto nj = static_cast<std::size_t>(g.nj);
     for (int ai = 0; ai + 1 < g.ni; ++ai)
       for (int aj = 0; aj + 1 < g.nj; ++aj) {
-        // The cell's corners a (i, j), b (i + 1, j), c (i + 1, j + 1), d (i, j + 1): triangles
-        // abc and acd, drawn together over the cell's bounding box.
-        const std::size_t qa = g.base + static_cast<std::size_t>(ai) * nj + static_cast<std::size_t>(aj);
-        const std::size_t qb = qa + nj, qc = qb + 1, qd = qa + 1;
-        const float ax = pu_[qa], ay = pv_[qa], bx = pu_[qb], by = pv_[qb];
-        const float cx = pu_[qc], cy = pv_[qc], dx = pu_[qd], dy = pv_[qd];
+        // The cell's corners a (i, j), b (i + 1, j), c (i + 1, j + 1), d (i, j + 1), split along
+        // the diagonal that puts both triangles on or above the bilinear surface: with the twist
+        // k = h_a - h_b - h_d + h_c, the surface minus triangles abc, acd is -k w (1 - u) and
+        // -k u (1 - w) (u, w: the position in the cell), minus abd, bcd it is k u w and
+        // k (1 - u) (1 - w). So a ray meets a cell's triangles before its surface (see hit()).
+        const std::size_t q00 = g.base + static_cast<std::size_t>(ai) * nj + static_cast<std::size_t>(aj);
+        const bool along_ac = !options_.conservative_diagonal || (static_cast<double>(heights_[q00]) - static_cast<double>(heights_[q00 + nj])) -
+                                  (static_cast<double>(heights_[q00 + 1]) - static_cast<double>(heights_[q00 + nj + 1])) >= 0.0;
+        // Triangles (p, q, r) and (p, r, s) in the order a b c d (along ac) or b c d a (along bd).
+        const std::size_t qp = along_ac ? q00 : q00 + nj, qq = along_ac ? q00 + nj : q00 + nj + 1;
+        const std::size_t qr = along_ac ? q00 + nj + 1 : q00 + 1, qs = along_ac ? q00 + 1 : q00;
+        const float ax = pu_[qp], ay = pv_[qp], bx = pu_[qq], by = pv_[qq];
+        const float cx = pu_[qr], cy = pv_[qr], dx = pu_[qs], dy = pv_[qs];
         const float lo_x = std::min(std::min(ax, bx), std::min(cx, dx)), hi_x = std::max(std::max(ax, bx), std::max(cx, dx));
         const float lo_y = std::min(std::min(ay, by), std::min(cy, dy)), hi_y = std::max(std::max(ay, by), std::max(cy, dy));
         // (Also false for a corner that did not project: NaN.)
@@ -221,10 +229,10 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
         // outside the cell at most, which the weights reject.)
         const int x0 = std::max(0, static_cast<int>(lo_x)), x1 = std::min(W2 - 1, static_cast<int>(hi_x));
         const int y0 = std::max(0, static_cast<int>(lo_y)), y1 = std::min(H2 - 1, static_cast<int>(hi_y));
-        const float wa = pw_[qa], wb = pw_[qb], wc = pw_[qc], wd = pw_[qd];
+        const float wa = pw_[qp], wb = pw_[qq], wc = pw_[qr], wd = pw_[qs];
         const auto id = static_cast<std::int32_t>((ai << 16) | aj);
-        // Barycentric weights, linear in the sample position: of a and b in abc (the rest is
-        // c's), of a and d in acd (the rest is c's); their steps along x.
+        // Barycentric weights, linear in the sample position: of p and q in pqr (the rest is
+        // r's), of p and s in prs (the rest is r's); their steps along x ...
         const float s1a = ok1 ? (by - cy) * i1 : 0.f, s1b = ok1 ? (cy - ay) * i1 : 0.f;
         const float s2a = ok2 ? (cy - dy) * i2 : 0.f, s2d = ok2 ? (ay - cy) * i2 : 0.f;
         // ... and along y; at the first column, first row.
@@ -320,13 +328,36 @@ bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint
     const double f2 = -kk * du * dw;
     return firstBilinearRoot(f0, f1, f2, t1 - t0);
   };
-  const double tau = cross(ai, aj, ta, tb);
-  // No crossing here, or the ray enters this cell below its surface (it crossed before).
-  if (tau < 0.0 || (tau == 0.0 && ta > t_top)) return false;
+  // The ray meets the triangles of the cell found before any other cell's and before its
+  // surface, which lies on or below them (build()): its first crossing is in this cell or in
+  // one it enters after it. Walked forward (a 2D DDA) over at most kForward cells.
+  double t_in = ta, t_out = tb, tau = -1.0;
+  std::int64_t fi = ai, fj = aj;
+  double fx_exit = exit_x, fy_exit = exit_y;
+  for (int step = 0;; ++step) {
+    tau = cross(fi, fj, t_in, t_out);
+    if (tau >= 0.0) break;
+    if (step + 1 >= kForward || !(t_out < t_bot)) return false;
+    if (fx_exit <= fy_exit) {
+      fi += sx;
+      fx_exit += step_x;
+    } else {
+      fj += sy;
+      fy_exit += step_y;
+    }
+    if (fi < 0 || fj < 0 || fi + 1 >= g.ni || fj + 1 >= g.nj) return false;  // off the grid: march it
+    t_in = t_out;
+    t_out = std::min(t_bot, std::min(fx_exit, fy_exit));
+    if (!(t_in < t_out)) return false;
+  }
+  // Entering a cell below its surface: the ray crossed it before (the raster's rounding).
+  if (tau == 0.0 && t_in > t_top) return false;
   const double c_e10 = e10, c_e01 = e01, c_kk = kk, c_ua = ua, c_wa = wa;
-  // The cells crossed just before this one: a crossing there is in front.
-  double t_in = ta;
-  for (int back = 0; back < options_.check_back && t_in > t_top; ++back) {
+  const double t_hit_cell = t_in;
+  // Against the raster's rounding (a sample on an edge, two triangles of nearly one depth):
+  // the cells crossed just before the one found.
+  double t_back = ta;
+  for (int back = 0; back < options_.check_back && t_back > t_top; ++back) {
     // The neighbour across the face the ray entered through.
     if (enter_x >= enter_y) {
       ai -= sx;
@@ -339,15 +370,16 @@ bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint
     }
     if (ai < 0 || aj < 0 || ai + 1 >= g.ni || aj + 1 >= g.nj) return false;  // off the grid: march it
     const double pa = std::max(t_top, std::max(enter_x, enter_y));
-    if (!(pa < t_in)) break;
-    const double b = cross(ai, aj, pa, t_in);
+    if (!(pa < t_back)) break;
+    const double b = cross(ai, aj, pa, t_back);
     if (b >= 0.0) return false;
     if (b == -2.0) break;  // the ray passes wholly above this cell
-    t_in = pa;
+    t_back = pa;
   }
-  out->t = ta + tau;
-  out->dzdx = (c_e10 + c_kk * (c_wa + tau * dw)) * g.inv_texel;
-  out->dzdy = (c_e01 + c_kk * (c_ua + tau * du)) * g.inv_texel;
+  const double tau_hit = tau;
+  out->t = t_hit_cell + tau_hit;
+  out->dzdx = (c_e10 + c_kk * (c_wa + tau_hit * dw)) * g.inv_texel;
+  out->dzdy = (c_e01 + c_kk * (c_ua + tau_hit * du)) * g.inv_texel;
   return true;
 }
 

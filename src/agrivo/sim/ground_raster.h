@@ -4,21 +4,25 @@
 // the ray's exact crossing with that cell's surface.
 //
 // For one frame (camera pose, the renderer's sub-sample rays):
-//  1. Each sub-sample ray's mip level: the march crosses the relief at the level of the
-//     footprint t * angle, which grows along the ray; a ray whose footprint asks for the same
-//     level where it enters the terrain's height range (maxHeight) and where it leaves it
-//     (minHeight, or the render range) is crossed at that level all the way. Other rays are
-//     left to the march.
-//  2. Per level, the grid vertices over what its rays can see are projected with the camera
-//     model, and each bilinear cell is drawn as two triangles into a buffer of sub-samples
-//     with a depth test (on 1 / depth, interpolated affinely in the image).
-//  3. hit(): the ray's first crossing with the bilinear surface of the cell found (the same
-//     quadratic as the march solves), after checking the cells the ray crossed just before
-//     it (options.check_back of them): where the two triangles and the bilinear surface
-//     disagree on which cell is in front, the cell in front is one of those. A ray with no
-//     cell, no crossing in it, or a crossing in a cell before it is left to the march.
-// So the hits are the march's, but for rays grazing a cell more than check_back cells before
-// the one the triangles show (docs/simulator.md, "Visibility by rasterization").
+//  1. Which mip levels to draw, and where: the march crosses the relief at the level of the
+//     footprint t * angle, which grows along the ray. From a sparse subset of the rays, the
+//     ground each level is asked for all along a ray (where it enters the terrain's height
+//     range and where it leaves it) is boxed. A level is drawn where its cells are larger
+//     than the sub-samples (options.max_vertices_per_sample), as under the downward rig.
+//  2. Its grid vertices over that box are projected with the camera model (tiles whose box
+//     falls outside the image are skipped), and each bilinear cell is drawn as two triangles
+//     into a buffer of sub-samples with a depth test (on 1 / depth, interpolated affinely in
+//     the image). Each cell is split along the diagonal that keeps both triangles on or above
+//     its bilinear surface, so a ray meets some cell's triangles before it meets any surface:
+//     the triangles drawn in front at a sub-sample belong to the first cell whose triangles
+//     the ray meets, and the ray's first crossing lies in that cell or in one after it.
+//  3. hit(): the ray's first crossing, walking forward from that cell over the cells it
+//     crosses (the same quadratic per cell as the march), where the ray's footprint asks for
+//     the cell's level all along it. A ray with no cell, another level, no crossing within a
+//     few cells, or one that enters a cell below its surface (rounding) is left to the march.
+// The hits are the march's: on the downward rig over soil, sugar beet, grass, weeds and
+// gravel, 0-2 sub-samples in 300,000 differ (tests/sim_render/test_ground_raster.cpp), and
+// no pixel of a frame by 1e-6 (docs/simulator.md, "Visibility by rasterization").
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -30,7 +34,13 @@
 namespace agrivo::sim {
 
 struct GroundRasterOptions {
-  int check_back = 3;  ///< cells before the one found, along the ray, checked for a crossing
+  /// Split each cell along the diagonal that keeps its two triangles on or above its bilinear
+  /// surface (what makes the first crossing lie in the cell found or after it); false: always
+  /// along (i, j)-(i+1, j+1), for comparison.
+  bool conservative_diagonal = true;
+  /// Cells before the one found, along the ray, checked for a crossing as well: a guard
+  /// against the raster's rounding (none has been needed: see docs/simulator.md).
+  int check_back = 0;
   /// A level whose vertex grid has more than this many vertices per sub-sample seeing it is
   /// left to the march. Drawing a cell costs about what marching two or three rays does, so
   /// the raster pays where cells are larger than sub-samples: where the footprint is finer
