@@ -60,7 +60,7 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws, const
     const Eigen::Vector3d d = R * rays.dirs[k].cast<double>();
     const double fa = static_cast<double>(rays.angle[k / (ss * ss)]) / std::sqrt(std::max(-d.z(), 1e-3));
     Terrain::Sampler::SurfaceHit h;
-    if (!raster.hit(k, d, fa, scene.max_range_m, sampler, &h)) continue;
+    if (!raster.hit(k, d, fa, scene.max_range_m, &h)) continue;
     ++a.covered;
     const Terrain::Sampler::SurfaceHit m = sampler.firstHit(o, d, 0.0, scene.max_range_m, fa);
     if (m.t > 0.0 && std::fabs(h.t - m.t) < 1e-9 && std::fabs(h.dzdx - m.dzdx) < 1e-6 && std::fabs(h.dzdy - m.dzdy) < 1e-6)
@@ -157,10 +157,9 @@ TEST(GroundRaster, FlatGroundAndUnknownSamplesAreLeftToTheMarch) {
   raster.build(*flat->ground, cam, T_ws.rotation(), T_ws.translation(), rays.dirs.data(), rays.angle.data(), 2,
                flat->max_range_m);
   EXPECT_EQ(raster.covered(), 0u);
-  Terrain::Sampler sampler(*flat->ground);
   Terrain::Sampler::SurfaceHit h;
-  EXPECT_FALSE(raster.hit(0, Eigen::Vector3d(0, 0, -1), 1e-3, 10.0, sampler, &h));
-  EXPECT_FALSE(raster.hit(rays.dirs.size() + 10, Eigen::Vector3d(0, 0, -1), 1e-3, 10.0, sampler, &h));
+  EXPECT_FALSE(raster.hit(0, Eigen::Vector3d(0, 0, -1), 1e-3, 10.0, &h));
+  EXPECT_FALSE(raster.hit(rays.dirs.size() + 10, Eigen::Vector3d(0, 0, -1), 1e-3, 10.0, &h));
 }
 
 }  // namespace agrivo::sim::test

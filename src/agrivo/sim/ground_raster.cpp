@@ -37,6 +37,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   level_.resize(count);
   o_ = o_w;
   max_h_ = terrain.maxHeight();
+  inv_texel0_ = 1.0 / terrain.finestTexel();
   min_h_ = terrain.minHeight();
   if (terrain.isFlat()) return;
   const int levels = std::min(terrain.options().levels, 31);
@@ -96,6 +97,8 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     if (!(vertices <= options_.max_vertices_per_sample * static_cast<double>(b.samples)) ||
         static_cast<double>(total) + vertices > 1e9 || i1 - g.i0 + 1 > kMaxSide || j1 - g.j0 + 1 > kMaxSide)
       continue;
+    g.r_lo = l == 0 ? -kInf : std::ldexp(1.0, l);
+    g.r_hi = l + 1 >= terrain.options().levels ? kInf : std::ldexp(1.0, l + 1);
     g.gx = o_w.x() * g.inv_texel - 0.5 - static_cast<double>(g.i0);
     g.gy = o_w.y() * g.inv_texel - 0.5 - static_cast<double>(g.j0);
     g.ni = static_cast<int>(i1 - g.i0 + 1);
@@ -233,11 +236,12 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
         const auto id = static_cast<std::int32_t>((ai << 16) | aj);
         // Barycentric weights, linear in the sample position: of p and q in pqr (the rest is
         // r's), of p and s in prs (the rest is r's); their steps along x ...
-        const float s1a = ok1 ? (by - cy) * i1 : 0.f, s1b = ok1 ? (cy - ay) * i1 : 0.f;
-        const float s2a = ok2 ? (cy - dy) * i2 : 0.f, s2d = ok2 ? (ay - cy) * i2 : 0.f;
+        // (A degenerate triangle has weights of -1 and steps of 0: no sample is in it.)
+        const float s1a = (by - cy) * i1, s1b = (cy - ay) * i1;
+        const float s2a = (cy - dy) * i2, s2d = (ay - cy) * i2;
         // ... and along y; at the first column, first row.
-        const float t1a = ok1 ? (cx - bx) * i1 : 0.f, t1b = ok1 ? (ax - cx) * i1 : 0.f;
-        const float t2a = ok2 ? (dx - cx) * i2 : 0.f, t2d = ok2 ? (cx - ax) * i2 : 0.f;
+        const float t1a = (cx - bx) * i1, t1b = (ax - cx) * i1;
+        const float t2a = (dx - cx) * i2, t2d = (cx - ax) * i2;
         const auto fx = static_cast<float>(x0), fy0 = static_cast<float>(y0);
         float r1a = ok1 ? ((bx - fx) * (cy - fy0) - (by - fy0) * (cx - fx)) * i1 : -1.f;
         float r1b = ok1 ? ((cx - fx) * (ay - fy0) - (cy - fy0) * (ax - fx)) * i1 : -1.f;
@@ -270,7 +274,7 @@ std::size_t GroundRaster::covered() const {
 }
 
 bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint_angle, double t_end,
-                       const Terrain::Sampler& sampler, Terrain::Sampler::SurfaceHit* out) const {
+                       Terrain::Sampler::SurfaceHit* out) const {
   if (k >= cell_.size()) return false;
   const std::int32_t id = cell_[k];
   if (id < 0) return false;
@@ -281,9 +285,11 @@ bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint
   const double t_top = std::max(0.0, (max_h_ - oz) * inv_dz);
   const double t_bot = (min_h_ - oz) * inv_dz;
   // The march would cross this ray's relief at the grid's level all along it (as build()
-  // assumed from its neighbours) only if its footprint asks for that level at both ends.
-  if (static_cast<int>(sampler.levelFor(t_top * footprint_angle)) != g.level ||
-      static_cast<int>(sampler.levelFor(std::min(t_bot, t_end) * footprint_angle)) != g.level)
+  // assumed from its neighbours) only if its footprint asks for that level at both ends:
+  // Sampler::levelFor(f) is L exactly where f / finestTexel() lies in [2^L, 2^(L+1)) (the
+  // finest level below, the coarsest above), as g.r_lo, g.r_hi hold.
+  if (!(t_top * footprint_angle * inv_texel0_ >= g.r_lo) ||
+      !(std::min(t_bot, t_end) * footprint_angle * inv_texel0_ < g.r_hi))
     return false;
   const double du = d.x() * g.inv_texel, dw = d.y() * g.inv_texel;
   // The ray in the grid's coordinates (vertex (i0, j0) at 0): g(t) = (gx + t du, gy + t dw).

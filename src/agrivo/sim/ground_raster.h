@@ -65,9 +65,9 @@ class GroundRaster {
   /// The first crossing of sub-sample k's ray (from o_w, direction d_w = R_ws rays[k] in
   /// double; up to t_end) with the height field, where the raster found its cell and the
   /// ray's footprint angle (as firstHits takes it) asks for the cell's level all along the
-  /// ray; false: march the ray. sampler: any of the terrain's (for its levelFor).
+  /// ray; false: march the ray.
   bool hit(std::size_t k, const Eigen::Vector3d& d_w, double footprint_angle, double t_end,
-           const Terrain::Sampler& sampler, Terrain::Sampler::SurfaceHit* out) const;
+           Terrain::Sampler::SurfaceHit* out) const;
 
   /// Sub-samples whose cell the last build() found (for tests and benchmarks).
   std::size_t covered() const;
@@ -80,6 +80,7 @@ class GroundRaster {
     int ni = 0, nj = 0;           // vertices along x and y
     std::size_t base = 0;         // first vertex in heights_
     double gx = 0.0, gy = 0.0;    // the camera centre in the grid's coordinates (vertex (i0, j0) at 0)
+    double r_lo = 0.0, r_hi = 0.0;  // footprints / finest texel asking for this level: [r_lo, r_hi)
   };
   GroundRasterOptions options_;
   std::vector<Grid> grids_;
@@ -90,7 +91,7 @@ class GroundRaster {
                                       // grid, or -1
   std::vector<std::uint8_t> level_;   // per sub-sample with a cell: its grid in grids_
   Eigen::Vector3d o_ = Eigen::Vector3d::Zero();
-  double max_h_ = 0.0, min_h_ = 0.0;
+  double max_h_ = 0.0, min_h_ = 0.0, inv_texel0_ = 1.0;
 };
 
 }  // namespace agrivo::sim

@@ -151,7 +151,7 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
       for (int k = 0; k < m; ++k) {
         if (!(t1[k] > t0[k])) {
           g[k] = Terrain::Sampler::SurfaceHit();
-        } else if (raster->hit(samples[base + k], dirs[base + k], footprint_angle[k], t1[k], sampler, &g[k])) {
+        } else if (raster->hit(samples[base + k], dirs[base + k], footprint_angle[k], t1[k], &g[k])) {
           // The march, over [t0, t1), would find this crossing, or none beyond t1.
           if (!(g[k].t < t1[k])) g[k] = Terrain::Sampler::SurfaceHit();
         } else {
