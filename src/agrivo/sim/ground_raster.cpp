@@ -33,8 +33,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   const int W = camera.width, H = camera.height, nss = ss * ss;
   const std::size_t count = static_cast<std::size_t>(W) * H * nss;
   grids_.clear();
-  cell_.assign(count, -1);
-  level_.resize(count);
+  cell_.clear();
   o_ = o_w;
   max_h_ = terrain.maxHeight();
   inv_texel0_ = 1.0 / terrain.finestTexel();
@@ -83,7 +82,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   std::size_t total = 0;
   for (int l = 0; l < levels; ++l) {
     const Box& b = boxes[static_cast<std::size_t>(l)];
-    if (b.samples < options_.min_samples) continue;
+    if (static_cast<double>(b.samples) < options_.min_fraction * static_cast<double>(count) || b.samples == 0) continue;
     Grid g;
     g.level = l;
     g.texel = terrain.finestTexel() * std::ldexp(1.0, l);
@@ -107,7 +106,9 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     total += static_cast<std::size_t>(g.ni) * static_cast<std::size_t>(g.nj);
     grids_.push_back(g);
   }
+  cell_.assign(grids_.empty() ? 0 : count, -1);
   if (grids_.empty()) return;
+  level_.resize(count);
   heights_.resize(total);
   pu_.resize(total);
   pv_.resize(total);

@@ -47,8 +47,10 @@ struct GroundRasterOptions {
   /// than the finest level (the downward rig's ground), not where each level is used at its
   /// own footprint (a tilted camera's receding ground: a vertex or more per sub-sample).
   double max_vertices_per_sample = 1.0;
-  /// A level seen by fewer sub-samples than this is left to the march.
-  int min_samples = 256;
+  /// A level seen by fewer than this fraction of the frame's sub-samples is left to the
+  /// march: drawing one has a cost per frame besides its cells (its buffers, every ray's
+  /// lookup), which a few rays do not repay.
+  double min_fraction = 0.05;
 };
 
 class GroundRaster {
@@ -71,6 +73,10 @@ class GroundRaster {
 
   /// Sub-samples whose cell the last build() found (for tests and benchmarks).
   std::size_t covered() const;
+  /// Whether the last build() drew any level (else hit() is false for every ray).
+  bool drawn() const { return !grids_.empty(); }
+  /// Whether build() found a cell for sub-sample k (hit() may still leave it to the march).
+  bool hasCell(std::size_t k) const { return k < cell_.size() && cell_[k] >= 0; }
 
  private:
   struct Grid {

@@ -144,7 +144,9 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
       t0[k] = 0.0;
       t1[k] = d.z() < -1e-12 ? best[k] : -1.0;
     }
-    if (!raster) {
+    bool any_cell = false;
+    for (int k = 0; raster && k < m && !any_cell; ++k) any_cell = raster->hasCell(samples[base + k]);
+    if (!any_cell) {
       sampler.firstHits(o, dirs + base, m, t0, t1, footprint_angle, g);
     } else {
       int marched = 0;
@@ -441,7 +443,7 @@ cv::Mat Renderer::renderRadiance(const SE3d& T_w_b, TimeNs t_ns) const {
     const SE3d T_w_s = T_w_b * T_BS_;
     ground_raster.build(*scene_->ground, camera_, T_w_s.rotation(), T_w_s.translation(), rays_s_.data(),
                         pixel_angle_.data(), options_.supersampling, scene_->max_range_m);
-    raster = &ground_raster;
+    if (ground_raster.drawn()) raster = &ground_raster;
   }
   if (threads <= 1) {
     renderRows(T_w_b, t_ns, 0, camera_.height, out, raster);
