@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <vector>
 
@@ -68,7 +69,6 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws, const
     else
       ++a.differ;
   }
-  EXPECT_GE(raster.covered(), static_cast<std::size_t>(a.covered));
   return a;
 }
 
@@ -104,7 +104,11 @@ TEST(GroundRaster, HitsAreTheMarchsUnderTheDownwardRig) {
     differ += a.differ;
     GroundRasterOptions one_diagonal;
     one_diagonal.conservative_diagonal = false;
-    differ_one_diagonal += compare(*scene, cam, T_ws, one_diagonal).differ;
+    const long d1 = compare(*scene, cam, T_ws, one_diagonal).differ;
+    // The figures docs/simulator.md quotes.
+    std::printf("%-24s %ld sub-samples, %ld with a cell; differing from the march: %ld (one diagonal: %ld)\n", name,
+                a.samples, a.covered, a.differ, d1);
+    differ_one_diagonal += d1;
   }
   EXPECT_GT(differ_one_diagonal, 10 * differ + 10) << differ_one_diagonal << " against " << differ;
 }

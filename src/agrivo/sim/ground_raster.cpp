@@ -39,7 +39,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   inv_texel0_ = 1.0 / terrain.finestTexel();
   min_h_ = terrain.minHeight();
   if (terrain.isFlat()) return;
-  const int levels = std::min(terrain.options().levels, 31);
+  const int levels = terrain.options().levels;  // (at most 24: a grid index fits level_'s bytes)
 
   // 1. What each level's rays can see: the points where they enter and leave the height
   // range, for the rays whose footprint asks for one level all along that range. From every
@@ -66,7 +66,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
       const double t_bot = std::min(max_range, (min_h_ - oz) * inv_dz);
       if (!(t_top < t_bot)) continue;
       const int l = static_cast<int>(sampler.levelFor(t_top * fa));
-      if (l != static_cast<int>(sampler.levelFor(t_bot * fa)) || l >= levels) continue;
+      if (l != static_cast<int>(sampler.levelFor(t_bot * fa))) continue;
       Box& b = boxes[static_cast<std::size_t>(l)];
       b.samples += kSparse * kSparse;
       b.add(o_w.x() + t_top * d.x(), o_w.y() + t_top * d.y());
@@ -87,7 +87,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     g.level = l;
     g.texel = terrain.finestTexel() * std::ldexp(1.0, l);
     g.inv_texel = 1.0 / g.texel;
-    // Cell (i, j) spans vertices i .. i + 1 (grid coordinate x / texel - 0.5), one cell of margin.
+    // Cell (i, j) spans vertices i .. i + 1 (grid coordinate x / texel - 0.5), kMargin cells of margin.
     g.i0 = static_cast<std::int64_t>(std::floor(b.xmin * g.inv_texel - 0.5)) - kMargin;
     g.j0 = static_cast<std::int64_t>(std::floor(b.ymin * g.inv_texel - 0.5)) - kMargin;
     const auto i1 = static_cast<std::int64_t>(std::floor(b.xmax * g.inv_texel - 0.5)) + kMargin + 1;
@@ -296,7 +296,7 @@ bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint
   // The ray in the grid's coordinates (vertex (i0, j0) at 0): g(t) = (gx + t du, gy + t dw).
   const double gx = g.gx, gy = g.gy;
   // Where the ray enters and leaves the cell's column along each axis (a 2D DDA, walked
-  // backwards below).
+  // forward below).
   const int sx = du > 0.0 ? 1 : -1, sy = dw > 0.0 ? 1 : -1;
   double enter_x = -kInf, exit_x = kInf, step_x = kInf, enter_y = -kInf, exit_y = kInf, step_y = kInf;
   if (du != 0.0) {
@@ -359,34 +359,9 @@ bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint
   }
   // Entering a cell below its surface: the ray crossed it before (the raster's rounding).
   if (tau == 0.0 && t_in > t_top) return false;
-  const double c_e10 = e10, c_e01 = e01, c_kk = kk, c_ua = ua, c_wa = wa;
-  const double t_hit_cell = t_in;
-  // Against the raster's rounding (a sample on an edge, two triangles of nearly one depth):
-  // the cells crossed just before the one found.
-  double t_back = ta;
-  for (int back = 0; back < options_.check_back && t_back > t_top; ++back) {
-    // The neighbour across the face the ray entered through.
-    if (enter_x >= enter_y) {
-      ai -= sx;
-      exit_x = enter_x;
-      enter_x -= step_x;
-    } else {
-      aj -= sy;
-      exit_y = enter_y;
-      enter_y -= step_y;
-    }
-    if (ai < 0 || aj < 0 || ai + 1 >= g.ni || aj + 1 >= g.nj) return false;  // off the grid: march it
-    const double pa = std::max(t_top, std::max(enter_x, enter_y));
-    if (!(pa < t_back)) break;
-    const double b = cross(ai, aj, pa, t_back);
-    if (b >= 0.0) return false;
-    if (b == -2.0) break;  // the ray passes wholly above this cell
-    t_back = pa;
-  }
-  const double tau_hit = tau;
-  out->t = t_hit_cell + tau_hit;
-  out->dzdx = (c_e10 + c_kk * (c_wa + tau_hit * dw)) * g.inv_texel;
-  out->dzdy = (c_e01 + c_kk * (c_ua + tau_hit * du)) * g.inv_texel;
+  out->t = t_in + tau;
+  out->dzdx = (e10 + kk * (wa + tau * dw)) * g.inv_texel;
+  out->dzdy = (e01 + kk * (ua + tau * du)) * g.inv_texel;
   return true;
 }
 

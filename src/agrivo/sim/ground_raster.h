@@ -38,9 +38,6 @@ struct GroundRasterOptions {
   /// surface (what makes the first crossing lie in the cell found or after it); false: always
   /// along (i, j)-(i+1, j+1), for comparison.
   bool conservative_diagonal = true;
-  /// Cells before the one found, along the ray, checked for a crossing as well: a guard
-  /// against the raster's rounding (none has been needed: see docs/simulator.md).
-  int check_back = 0;
   /// A level whose vertex grid has more than this many vertices per sub-sample seeing it is
   /// left to the march. Drawing a cell costs about what marching two or three rays does, so
   /// the raster pays where cells are larger than sub-samples: where the footprint is finer
