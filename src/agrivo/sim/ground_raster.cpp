@@ -33,7 +33,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   const int W = camera.width, H = camera.height, nss = ss * ss;
   const std::size_t count = static_cast<std::size_t>(W) * H * nss;
   grids_.clear();
-  cell_.clear();
+  depth_.clear();
   o_ = o_w;
   max_h_ = terrain.maxHeight();
   inv_texel0_ = 1.0 / terrain.finestTexel();
@@ -106,9 +106,11 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     total += static_cast<std::size_t>(g.ni) * static_cast<std::size_t>(g.nj);
     grids_.push_back(g);
   }
-  cell_.assign(grids_.empty() ? 0 : count, -1);
   if (grids_.empty()) return;
-  level_.resize(count);
+  // (cell_ and level_ are read only where depth_ says a cell was drawn: they need no clearing,
+  // and level_ is not written where there is one grid.)
+  cell_.resize(count);
+  if (grids_.size() > 1) level_.resize(count);
   heights_.resize(total);
   pu_.resize(total);
   pv_.resize(total);
@@ -192,8 +194,10 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
       }
   }
 
-  // 3. The cells, two triangles each, into the sub-samples of their level (nearest wins).
+  // 3. The cells, two triangles each, into the sub-samples of their level (nearest wins). A
+  // depth of 0 is no cell (1 / depth is positive in front of the camera).
   depth_.assign(count, 0.f);
+  const bool one_grid = grids_.size() == 1;
   std::vector<std::size_t> col_index(static_cast<std::size_t>(W2)), row_index(static_cast<std::size_t>(H2));
   for (int x = 0; x < W2; ++x)
     col_index[static_cast<std::size_t>(x)] = static_cast<std::size_t>((x / ss) * nss + x % ss);
@@ -229,10 +233,19 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
         const bool ok1 = std::fabs(area1) > 1e-12f, ok2 = std::fabs(area2) > 1e-12f;
         if (!ok1 && !ok2) continue;
         const float i1 = ok1 ? 1.f / area1 : 0.f, i2 = ok2 ? 1.f / area2 : 0.f;
-        // (Truncation: the floor of a non-negative coordinate; a column or row of samples
-        // outside the cell at most, which the weights reject.)
-        const int x0 = std::max(0, static_cast<int>(lo_x)), x1 = std::min(W2 - 1, static_cast<int>(hi_x));
-        const int y0 = std::max(0, static_cast<int>(lo_y)), y1 = std::min(H2 - 1, static_cast<int>(hi_y));
+        // The samples (at integer coordinates) the weights below may accept: a point whose
+        // weights are all >= kEdge lies at most 2 |kEdge| of the triangle's extent outside
+        // its box, so the box widened by a little more than that holds every one of them.
+        const float pad_x = 1e-3f * (1.f + (hi_x - lo_x)), pad_y = 1e-3f * (1.f + (hi_y - lo_y));
+        // (Clamped to the image before the conversions, which then truncate non-negative
+        // values: the floor, and the ceiling by one comparison; std::floor and std::ceil are
+        // calls without SSE4.1.)
+        const float lx = std::max(0.f, lo_x - pad_x), ly = std::max(0.f, lo_y - pad_y);
+        const int x0 = static_cast<int>(lx) + (static_cast<float>(static_cast<int>(lx)) < lx ? 1 : 0);
+        const int y0 = static_cast<int>(ly) + (static_cast<float>(static_cast<int>(ly)) < ly ? 1 : 0);
+        const int x1 = static_cast<int>(std::min(hi_x + pad_x, static_cast<float>(W2 - 1)));
+        const int y1 = static_cast<int>(std::min(hi_y + pad_y, static_cast<float>(H2 - 1)));
+        if (x0 > x1 || y0 > y1) continue;
         const float wa = pw_[qp], wb = pw_[qq], wc = pw_[qr], wd = pw_[qs];
         const auto id = static_cast<std::int32_t>((ai << 16) | aj);
         // Barycentric weights, linear in the sample position: of p and q in pqr (the rest is
@@ -263,7 +276,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
             if (!(w > depth_[k])) continue;
             depth_[k] = w;
             cell_[k] = id;
-            level_[k] = slot;
+            if (!one_grid) level_[k] = slot;
           }
         }
       }
@@ -271,15 +284,35 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
 }
 
 std::size_t GroundRaster::covered() const {
-  return static_cast<std::size_t>(std::count_if(cell_.begin(), cell_.end(), [](std::int32_t c) { return c >= 0; }));
+  return static_cast<std::size_t>(std::count_if(depth_.begin(), depth_.end(), [](float w) { return w > 0.f; }));
 }
 
 bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint_angle, double t_end,
                        Terrain::Sampler::SurfaceHit* out) const {
-  if (k >= cell_.size()) return false;
+  return hitOne(k, d, footprint_angle, t_end, out);
+}
+
+int GroundRaster::hits(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
+                       const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const {
+  int n_left = 0;
+  for (int k = 0; k < count; ++k) {
+    if (!(t_ends[k] > 0.0)) {
+      out[k] = Terrain::Sampler::SurfaceHit();
+    } else if (hitOne(samples[k], dirs[k], footprint_angles[k], t_ends[k], &out[k])) {
+      // The march, up to t_end, would find this crossing, or none beyond t_end.
+      if (!(out[k].t < t_ends[k])) out[k] = Terrain::Sampler::SurfaceHit();
+    } else {
+      left[n_left++] = k;
+    }
+  }
+  return n_left;
+}
+
+inline bool GroundRaster::hitOne(std::size_t k, const Eigen::Vector3d& d, double footprint_angle, double t_end,
+                                 Terrain::Sampler::SurfaceHit* out) const {
+  if (!hasCell(k)) return false;
   const std::int32_t id = cell_[k];
-  if (id < 0) return false;
-  const Grid& g = grids_[level_[k]];
+  const Grid& g = grids_[grids_.size() == 1 ? 0 : level_[k]];
   std::int64_t ai = id >> 16, aj = id & 0xFFFF;
   const double oz = o_.z(), dz = d.z();
   const double inv_dz = 1.0 / dz;

@@ -68,12 +68,19 @@ class GroundRaster {
   bool hit(std::size_t k, const Eigen::Vector3d& d_w, double footprint_angle, double t_end,
            Terrain::Sampler::SurfaceHit* out) const;
 
+  /// hit() for the rays of a packet (ray k: sub-sample samples[k], direction dirs[k], footprint
+  /// angle footprint_angles[k], up to t_ends[k]; a range that is empty (t_ends[k] <= 0) has
+  /// no crossing): out[k] is the march's crossing over [0, t_ends[k]) for every ray but those
+  /// left to the march, whose indices go to left[]; returns how many those are.
+  int hits(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
+           const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;
+
   /// Sub-samples whose cell the last build() found (for tests and benchmarks).
   std::size_t covered() const;
   /// Whether the last build() drew any level (else hit() is false for every ray).
   bool drawn() const { return !grids_.empty(); }
   /// Whether build() found a cell for sub-sample k (hit() may still leave it to the march).
-  bool hasCell(std::size_t k) const { return k < cell_.size() && cell_[k] >= 0; }
+  bool hasCell(std::size_t k) const { return k < depth_.size() && depth_[k] > 0.f; }
 
  private:
   struct Grid {
@@ -85,14 +92,19 @@ class GroundRaster {
     double gx = 0.0, gy = 0.0;    // the camera centre in the grid's coordinates (vertex (i0, j0) at 0)
     double r_lo = 0.0, r_hi = 0.0;  // footprints / finest texel asking for this level: [r_lo, r_hi)
   };
+  [[gnu::always_inline]] inline bool hitOne(std::size_t k, const Eigen::Vector3d& d_w, double footprint_angle,
+                                            double t_end, Terrain::Sampler::SurfaceHit* out) const;
+
   GroundRasterOptions options_;
   std::vector<Grid> grids_;
   std::vector<float> heights_;        // every grid's vertex heights, x-major (i * nj + j)
   std::vector<float> pu_, pv_, pw_;   // projected vertices: sub-sample coordinates, 1 / depth
-  std::vector<float> depth_;          // per sub-sample: 1 / depth of the nearest cell drawn
-  std::vector<std::int32_t> cell_;    // per sub-sample: its cell (i << 16) | j in its level's
-                                      // grid, or -1
-  std::vector<std::uint8_t> level_;   // per sub-sample with a cell: its grid in grids_
+  std::vector<float> depth_;          // per sub-sample: 1 / depth of the nearest cell drawn, or 0
+                                      // (none; empty: no grid drawn)
+  std::vector<std::int32_t> cell_;    // per sub-sample with a cell: its cell (i << 16) | j in
+                                      // its level's grid
+  std::vector<std::uint8_t> level_;   // per sub-sample with a cell: its grid in grids_ (where
+                                      // there are several)
   Eigen::Vector3d o_ = Eigen::Vector3d::Zero();
   double max_h_ = 0.0, min_h_ = 0.0, inv_texel0_ = 1.0;
 };

@@ -149,21 +149,14 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
     if (!any_cell) {
       sampler.firstHits(o, dirs + base, m, t0, t1, footprint_angle, g);
     } else {
-      int marched = 0;
-      for (int k = 0; k < m; ++k) {
-        if (!(t1[k] > t0[k])) {
-          g[k] = Terrain::Sampler::SurfaceHit();
-        } else if (raster->hit(samples[base + k], dirs[base + k], footprint_angle[k], t1[k], &g[k])) {
-          // The march, over [t0, t1), would find this crossing, or none beyond t1.
-          if (!(g[k].t < t1[k])) g[k] = Terrain::Sampler::SurfaceHit();
-        } else {
-          m_index[marched] = k;
-          m_dirs[marched] = dirs[base + k];
-          m_t0[marched] = t0[k];
-          m_t1[marched] = t1[k];
-          m_angle[marched] = footprint_angle[k];
-          ++marched;
-        }
+      // t1 <= t0 = 0: an empty range (a ray that does not descend).
+      const int marched = raster->hits(samples + base, dirs + base, footprint_angle, t1, m, g, m_index);
+      for (int i = 0; i < marched; ++i) {
+        const int k = m_index[i];
+        m_dirs[i] = dirs[base + k];
+        m_t0[i] = t0[k];
+        m_t1[i] = t1[k];
+        m_angle[i] = footprint_angle[k];
       }
       if (marched > 0) {
         sampler.firstHits(o, m_dirs, marched, m_t0, m_t1, m_angle, m_g);
