@@ -127,6 +127,24 @@ TEST(GroundRaster, LeavesTheTiltedRigToTheMarch) {
   EXPECT_EQ(cv::norm(x, y, cv::NORM_INF), 0.0);
 }
 
+// Allowed more vertices per sub-sample, the raster draws the tilted camera's levels too, each
+// where its footprint asks for it, and a ray takes its cell from the grid of its own level:
+// the hits are still the march's.
+TEST(GroundRaster, SeveralLevelsGiveTheMarchsHits) {
+  auto scene = materialScene("soil");
+  const Camera cam = monoCamera().scaled(320, 240);
+  GroundRasterOptions options;
+  options.max_vertices_per_sample = 8.0;
+  const Rays rays = raysOf(cam, 2);
+  GroundRaster raster(options);
+  raster.build(*scene->ground, cam, monoMount().rotation(), monoMount().translation(), rays.dirs.data(),
+               rays.angle.data(), 2, scene->max_range_m);
+  EXPECT_GE(raster.levelsDrawn(), 2u);
+  const Agreement a = compare(*scene, cam, monoMount(), options);
+  EXPECT_GT(a.covered, a.samples / 2) << a.covered << " of " << a.samples;
+  EXPECT_LE(static_cast<double>(a.differ), 1e-4 * static_cast<double>(a.covered)) << a.differ;
+}
+
 // Frames rendered with the raster are the march's (no pixel differs by 1e-6 here), also with
 // a box standing on the ground and in two threads (which share one frame's raster).
 TEST(GroundRaster, FramesAreTheMarchsButForAFewPixels) {

@@ -79,6 +79,8 @@ class GroundRaster {
   std::size_t covered() const;
   /// Whether the last build() drew any level (else hit() is false for every ray).
   bool drawn() const { return !grids_.empty(); }
+  /// How many levels the last build() drew (for tests).
+  std::size_t levelsDrawn() const { return grids_.size(); }
   /// Whether build() found a cell for sub-sample k (hit() may still leave it to the march).
   bool hasCell(std::size_t k) const { return k < depth_.size() && depth_[k] > 0.f; }
 
