@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
@@ -178,6 +179,58 @@ TEST(Catalogue, EveryNameResolvesWithADescription) {
   EXPECT_EQ(std::count_if(names.begin(), names.end(),
                           [](const auto& n) { return n.name.starts_with("lathe-"); }),
             8);
+}
+
+// What would write outside the output folder, overflow the time stamps or exhaust memory is
+// refused before anything is rendered, with a message that says what is wrong.
+TEST(Catalogue, NamesTimesAndSizesThatCannotBeWrittenAreRefused) {
+  const Scenario good = namedScenario("mono-straight-tape-0.15m");
+  ASSERT_NO_THROW(good.validate());
+  auto refusal = [](const Scenario& s) {
+    try {
+      s.validate();
+    } catch (const InvalidArgument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  for (const std::string& name :
+       std::vector<std::string>{"../evil", "a/b", "/abs", ".", "..", "cam 0", "cam\\0", std::string(65, 'a')}) {
+    Scenario s = good;
+    s.rig.cameras[0].name = name;
+    EXPECT_NE(refusal(s).find("is not a folder name"), std::string::npos) << "'" << name << "': " << refusal(s);
+  }
+  for (const std::string& name : std::vector<std::string>{"cam0", "left-cam_1.v2", std::string(64, 'a')}) {
+    Scenario s = good;
+    s.rig.cameras[0].name = name;
+    EXPECT_EQ(refusal(s), "") << name;
+  }
+  Scenario early = good;
+  early.start_time_ns = -1;
+  EXPECT_NE(refusal(early).find("start_time_ns must be >= 0"), std::string::npos) << refusal(early);
+  // A start that leaves no room for the path's 1.4 s: valid by itself, refused by the simulator.
+  Scenario late = good;
+  late.start_time_ns = std::numeric_limits<TimeNs>::max() - 1'000'000'000;
+  EXPECT_EQ(refusal(late), "");
+  try {
+    SequenceSimulator sim(late);
+    ADD_FAILURE() << "no error for a start time at the end of int64";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("overflows"), std::string::npos) << e.what();
+  }
+  late.start_time_ns = std::numeric_limits<TimeNs>::max() - 4'000'000'000;
+  EXPECT_NO_THROW(SequenceSimulator{late});
+  // 8192 x 8192 at 2x2: 268M sub-samples, more than a renderer takes (2^26); refused before
+  // anything is allocated, by the scenario and by the Renderer itself.
+  Scenario huge = good;
+  huge.rig.cameras[0].camera.width = huge.rig.cameras[0].camera.height = 8192;
+  huge.rig.cameras[0].camera.cx = huge.rig.cameras[0].camera.cy = 4095.5;
+  EXPECT_NE(refusal(huge).find("8192x8192 px at 2x2 super-sampling is more than"), std::string::npos)
+      << refusal(huge);
+  EXPECT_THROW(Renderer(buildScene(good), huge.rig.cameras[0].camera, huge.rig.cameras[0].T_BS, huge.render),
+               InvalidArgument);
+  huge.render.supersampling = 1;  // 67.1M: just at the limit
+  EXPECT_EQ(refusal(huge), "");
 }
 
 TEST(Catalogue, PatternsAndKnownFrameCounts) {

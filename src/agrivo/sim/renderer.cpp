@@ -8,6 +8,8 @@
 #include <atomic>
 #include <thread>
 
+#include <fmt/format.h>
+
 #include "agrivo/core/check.h"
 #include "agrivo/core/error.h"
 
@@ -63,6 +65,13 @@ Renderer::Renderer(std::shared_ptr<const Scene> scene, Camera camera, SE3d T_BS,
   std::string why;
   if (!camera_.isValid(&why)) throw InvalidArgument("Renderer: invalid camera: " + why);
   if (!options_.Check(&why)) throw InvalidArgument("RenderOptions: " + why);
+  const double sub_samples = static_cast<double>(camera_.width) * camera_.height * options_.supersampling *
+                             options_.supersampling;
+  if (sub_samples > kMaxSubSamples)
+    throw InvalidArgument(fmt::format("Renderer: {}x{} px at {}x{} super-sampling is {:.0f} sub-samples a frame, "
+                                      "more than the {:.0f} a renderer takes",
+                                      camera_.width, camera_.height, options_.supersampling,
+                                      options_.supersampling, sub_samples, kMaxSubSamples));
 
   const int ss = options_.supersampling;
   const int W = camera_.width, H = camera_.height;

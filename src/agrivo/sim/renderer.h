@@ -42,6 +42,12 @@ struct RayHit {
 
 class Renderer {
  public:
+  /// Most sub-samples a frame (width * height * supersampling^2) a Renderer takes: it keeps a
+  /// ray of 12 bytes for each, so this bounds that table at 768 MiB (e.g. 4096 x 4096 px at 2x2).
+  static constexpr double kMaxSubSamples = 67108864.0;  // 2^26
+
+  /// Throws InvalidArgument for an invalid camera or options, or a frame of more than
+  /// kMaxSubSamples sub-samples.
   Renderer(std::shared_ptr<const Scene> scene, Camera camera, SE3d T_BS, RenderOptions options = {});
 
   const Camera& camera() const { return camera_; }

@@ -58,8 +58,27 @@ void Scenario::validate() const {
   for (std::size_t i = 0; i < rig.cameras.size(); ++i) {
     std::string why;
     if (!rig.cameras[i].camera.isValid(&why)) bad("camera " + std::to_string(i) + ": " + why);
-    if (rig.cameras[i].name.empty()) bad("camera " + std::to_string(i) + " has no name");
+    const std::string& cam_name = rig.cameras[i].name;
+    if (cam_name.empty()) bad("camera " + std::to_string(i) + " has no name");
+    // The name is the camera's folder in the output: one plain path component.
+    const bool plain = cam_name.size() <= 64 && cam_name != "." && cam_name != ".." &&
+                       std::all_of(cam_name.begin(), cam_name.end(), [](char c) {
+                         return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                                c == '_' || c == '-' || c == '.';
+                       });
+    if (!plain)
+      bad("camera " + std::to_string(i) + " name '" + cam_name +
+          "' is not a folder name (up to 64 letters, digits, '_', '-' and '.'; not '.' or '..')");
+    const double sub_samples = static_cast<double>(rig.cameras[i].camera.width) * rig.cameras[i].camera.height *
+                               render.supersampling * render.supersampling;
+    if (sub_samples > Renderer::kMaxSubSamples)
+      bad("camera " + std::to_string(i) + ": " + std::to_string(rig.cameras[i].camera.width) + "x" +
+          std::to_string(rig.cameras[i].camera.height) + " px at " + std::to_string(render.supersampling) + "x" +
+          std::to_string(render.supersampling) + " super-sampling is more than the renderer's " +
+          std::to_string(static_cast<long long>(Renderer::kMaxSubSamples)) + " sub-samples a frame");
   }
+  // Time stamps are int64 ns from start_time_ns (the simulator checks that the last one fits).
+  if (start_time_ns < 0) bad("start_time_ns must be >= 0, got " + std::to_string(start_time_ns));
   if (rig.stereo() && rig.cameras[0].name == rig.cameras[1].name)
     bad("the two cameras have the same name '" + rig.cameras[0].name + "'");
   {

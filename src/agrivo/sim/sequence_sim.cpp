@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <thread>
 
 #include "agrivo/core/error.h"
@@ -30,6 +31,10 @@ SequenceSimulator::SequenceSimulator(Scenario scenario, const cv::Mat& photo)
   const double rate = scenario_.sensor.rate_hz;
   const double n = std::floor(static_cast<double>(path_->duration()) * rate / 1e9 + 1e-6);
   if (n > 1e8) throw InvalidArgument("scenario: more than 1e8 frames");
+  // (validate() keeps start_time_ns >= 0; a second to spare for the stamps' rounding)
+  if (path_->duration() > std::numeric_limits<TimeNs>::max() - scenario_.start_time_ns - 1'000'000'000)
+    throw InvalidArgument("scenario: start_time_ns " + std::to_string(scenario_.start_time_ns) +
+                          " plus the path's duration overflows the int64 ns time stamps");
   frame_count_ = static_cast<std::size_t>(n) + 1;
   if (scenario_.max_frames > 0)
     frame_count_ = std::min(frame_count_, static_cast<std::size_t>(scenario_.max_frames));
