@@ -225,7 +225,7 @@ TEST(Catalogue, NamesTimesAndSizesThatCannotBeWrittenAreRefused) {
   Scenario huge = good;
   huge.rig.cameras[0].camera.width = huge.rig.cameras[0].camera.height = 8192;
   huge.rig.cameras[0].camera.cx = huge.rig.cameras[0].camera.cy = 4095.5;
-  EXPECT_NE(refusal(huge).find("8192x8192 px at 2x2 super-sampling is more than"), std::string::npos)
+  EXPECT_NE(refusal(huge).find("8192x8192 px at 2x2 super-sampling is 268435456 sub-samples a frame, more than"), std::string::npos)
       << refusal(huge);
   EXPECT_THROW(Renderer(buildScene(good), huge.rig.cameras[0].camera, huge.rig.cameras[0].T_BS, huge.render),
                InvalidArgument);

@@ -59,19 +59,24 @@ bool RenderOptions::Check(std::string* why) const {
   return true;
 }
 
+bool Renderer::frameFits(const Camera& camera, int supersampling, std::string* why) {
+  const double sub_samples =
+      static_cast<double>(camera.width) * camera.height * supersampling * static_cast<double>(supersampling);
+  if (sub_samples <= kMaxSubSamples) return true;
+  if (why)
+    *why = fmt::format("{}x{} px at {}x{} super-sampling is {:.0f} sub-samples a frame, more than the {:.0f} a "
+                       "renderer takes",
+                       camera.width, camera.height, supersampling, supersampling, sub_samples, kMaxSubSamples);
+  return false;
+}
+
 Renderer::Renderer(std::shared_ptr<const Scene> scene, Camera camera, SE3d T_BS, RenderOptions options)
     : scene_(std::move(scene)), camera_(std::move(camera)), T_BS_(T_BS), options_(options) {
   AGRIVO_CHECK(scene_ && scene_->ground, "Renderer needs a scene with a ground terrain");
   std::string why;
   if (!camera_.isValid(&why)) throw InvalidArgument("Renderer: invalid camera: " + why);
   if (!options_.Check(&why)) throw InvalidArgument("RenderOptions: " + why);
-  const double sub_samples = static_cast<double>(camera_.width) * camera_.height * options_.supersampling *
-                             options_.supersampling;
-  if (sub_samples > kMaxSubSamples)
-    throw InvalidArgument(fmt::format("Renderer: {}x{} px at {}x{} super-sampling is {:.0f} sub-samples a frame, "
-                                      "more than the {:.0f} a renderer takes",
-                                      camera_.width, camera_.height, options_.supersampling,
-                                      options_.supersampling, sub_samples, kMaxSubSamples));
+  if (!frameFits(camera_, options_.supersampling, &why)) throw InvalidArgument("Renderer: " + why);
 
   const int ss = options_.supersampling;
   const int W = camera_.width, H = camera_.height;

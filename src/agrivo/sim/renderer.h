@@ -45,6 +45,9 @@ class Renderer {
   /// Most sub-samples a frame (width * height * supersampling^2) a Renderer takes: it keeps a
   /// ray of 12 bytes for each, so this bounds that table at 768 MiB (e.g. 4096 x 4096 px at 2x2).
   static constexpr double kMaxSubSamples = 67108864.0;  // 2^26
+  /// Whether a frame of the camera at this super-sampling is within kMaxSubSamples; if not,
+  /// why (for the constructor and for checks made before any renderer is built).
+  static bool frameFits(const Camera& camera, int supersampling, std::string* why = nullptr);
 
   /// Throws InvalidArgument for an invalid camera or options, or a frame of more than
   /// kMaxSubSamples sub-samples.

@@ -69,13 +69,8 @@ void Scenario::validate() const {
     if (!plain)
       bad("camera " + std::to_string(i) + " name '" + cam_name +
           "' is not a folder name (up to 64 letters, digits, '_', '-' and '.'; not '.' or '..')");
-    const double sub_samples = static_cast<double>(rig.cameras[i].camera.width) * rig.cameras[i].camera.height *
-                               render.supersampling * render.supersampling;
-    if (sub_samples > Renderer::kMaxSubSamples)
-      bad("camera " + std::to_string(i) + ": " + std::to_string(rig.cameras[i].camera.width) + "x" +
-          std::to_string(rig.cameras[i].camera.height) + " px at " + std::to_string(render.supersampling) + "x" +
-          std::to_string(render.supersampling) + " super-sampling is more than the renderer's " +
-          std::to_string(static_cast<long long>(Renderer::kMaxSubSamples)) + " sub-samples a frame");
+    if (!Renderer::frameFits(rig.cameras[i].camera, render.supersampling, &why))
+      bad("camera " + std::to_string(i) + ": " + why);
   }
   // Time stamps are int64 ns from start_time_ns (the simulator checks that the last one fits).
   if (start_time_ns < 0) bad("start_time_ns must be >= 0, got " + std::to_string(start_time_ns));
