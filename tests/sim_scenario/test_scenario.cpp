@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -231,6 +233,43 @@ TEST(Catalogue, NamesTimesAndSizesThatCannotBeWrittenAreRefused) {
                InvalidArgument);
   huge.render.supersampling = 1;  // 67.1M: just at the limit
   EXPECT_EQ(refusal(huge), "");
+}
+
+// The uneven box is checked whatever the material, so that a mistyped box is not silently
+// ignored until the material is changed to an uneven one.
+TEST(Catalogue, AnUnevenBoxIsCheckedWhateverTheMaterial) {
+  Scenario good = namedScenario("mono-straight-tape-0.15m");
+  ASSERT_EQ(good.scene.ground.material.find("_uneven"), std::string::npos);
+  ASSERT_NO_THROW(good.validate());
+  auto refusal = [](const Scenario& s) {
+    try {
+      s.validate();
+    } catch (const InvalidArgument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::vector<std::pair<std::function<void(UnevenBoxParams&)>, std::string>> bad = {
+      {[](UnevenBoxParams& b) { b.holes = -1; }, "holes must be in [0, 1000]"},
+      {[](UnevenBoxParams& b) { b.holes = 1001; }, "holes must be in [0, 1000]"},
+      {[](UnevenBoxParams& b) { b.min_radius_m = 0.2; }, "0 < min_radius_m <= max_radius_m"},
+      {[](UnevenBoxParams& b) { b.x1 = b.x0; }, "the box is empty"},
+      {[](UnevenBoxParams& b) { b.peak_to_peak_m = -0.01; }, "peak_to_peak_m must be >= 0"},
+      {[](UnevenBoxParams& b) { b.albedo_per_m = std::numeric_limits<double>::quiet_NaN(); }, "finite"},
+      {[](UnevenBoxParams& b) { b.mound_fraction = std::numeric_limits<double>::infinity(); }, "finite"},
+  };
+  for (const auto& [change, message] : bad) {
+    Scenario s = good;
+    change(s.scene.ground.uneven_box);
+    const std::string why = refusal(s);
+    EXPECT_NE(why.find("scene.ground.uneven_box: "), std::string::npos) << why;
+    EXPECT_NE(why.find(message), std::string::npos) << why;
+    // The material itself refuses the same box.
+    std::string direct;
+    EXPECT_FALSE(s.scene.ground.uneven_box.Check(&direct));
+    EXPECT_THROW(unevenBoxRelief(s.scene.ground.uneven_box, 1), InvalidArgument);
+  }
+  // (Every named scenario, uneven or not, still validates: Catalogue.EveryNameResolvesWithADescription.)
 }
 
 TEST(Catalogue, PatternsAndKnownFrameCounts) {

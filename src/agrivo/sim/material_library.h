@@ -218,6 +218,9 @@ struct UnevenBoxParams {
   double max_radius_m = 0.12;    ///< largest hole sigma (m)
   double mound_fraction = 0.3;   ///< the mound's height / peak_to_peak (-)
   double albedo_per_m = 1.5;     ///< relative albedo change per metre: holes darker (1/m)
+  /// A box with area, 0..kMaxHoles holes, radii 0 < min <= max, a depth >= 0 and finite values.
+  bool Check(std::string* why = nullptr) const;
+  static constexpr int kMaxHoles = 1000;
 };
 
 /// Factory parameters: a named material and its relief.

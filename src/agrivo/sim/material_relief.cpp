@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <utility>
 
 #include "agrivo/core/check.h"
@@ -142,14 +143,24 @@ MaterialPtr makeRelief(MaterialPtr base, const ReliefParams& params, std::uint64
   return std::make_shared<ReliefMaterial>(std::move(base), params, seed, std::move(n));
 }
 
+bool UnevenBoxParams::Check(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  for (const double v : {x0, y0, x1, y1, peak_to_peak_m, min_radius_m, max_radius_m, mound_fraction, albedo_per_m})
+    if (!std::isfinite(v)) return fail("every value must be finite");
+  if (!(x1 > x0 && y1 > y0)) return fail("the box is empty (x1_m must exceed x0_m, and y1_m y0_m)");
+  if (holes < 0 || holes > kMaxHoles) return fail("holes must be in [0, " + std::to_string(kMaxHoles) + "]");
+  if (!(min_radius_m > 0.0 && max_radius_m >= min_radius_m))
+    return fail("the radii must satisfy 0 < min_radius_m <= max_radius_m");
+  if (!(peak_to_peak_m >= 0.0)) return fail("peak_to_peak_m must be >= 0");
+  return true;
+}
+
 ReliefParams unevenBoxRelief(const UnevenBoxParams& p, std::uint64_t seed) {
-  if (!(p.x1 > p.x0 && p.y1 > p.y0)) throw InvalidArgument("UnevenBoxParams: empty box");
-  if (!(p.min_radius_m > 0.0 && p.max_radius_m >= p.min_radius_m)) {
-    throw InvalidArgument("UnevenBoxParams: radii");
-  }
-  if (p.holes < 0 || !(p.peak_to_peak_m >= 0.0)) {
-    throw InvalidArgument("UnevenBoxParams: holes >= 0 and peak_to_peak_m >= 0");
-  }
+  std::string why;
+  if (!p.Check(&why)) throw InvalidArgument("UnevenBoxParams: " + why);
   ReliefParams r;
   r.albedo_per_m = p.albedo_per_m;
   CellRng rng(mix64(seed ^ 0xb0c5ULL));

@@ -97,6 +97,11 @@ void Scenario::validate() const {
   if (!finite(g.offset_m.x()) || !finite(g.offset_m.y())) bad("scene.ground.offset_m not finite");
   if (!(g.photo_metres_per_pixel > 0.0))
     bad("scene.ground.photo_metres_per_pixel must be positive");
+  {
+    // Checked whatever the material: a box given is meant to be used.
+    std::string why;
+    if (!g.uneven_box.Check(&why)) bad("scene.ground.uneven_box: " + why);
+  }
   const auto& a = scene.aisle;
   if (a.enabled) {
     if (!(a.width_m > 0.0)) bad("scene.aisle.width_m must be positive");
