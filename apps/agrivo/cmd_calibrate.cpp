@@ -243,7 +243,13 @@ bool mayWrite(bool trustworthy, const std::vector<std::string>& problems, bool f
 }
 
 void writeBoth(const fs::path& sensor_yaml, const std::string& opencv_yaml, const CameraCalibration& calib) {
-  if (sensor_yaml.has_parent_path()) fs::create_directories(sensor_yaml.parent_path());
+  if (sensor_yaml.has_parent_path()) {
+    const fs::path dir = sensor_yaml.parent_path();
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir))
+      throw IoError(dir.string(), 0, "cannot create folder: " + (ec ? ec.message() : std::string("not a folder")));
+  }
   writeSensorYaml(sensor_yaml, calib);
   fs::path ocv = opencv_yaml.empty() ? fs::path(sensor_yaml).replace_extension(".opencv.yml") : fs::path(opencv_yaml);
   writeOpenCvYaml(ocv, calib);

@@ -1,6 +1,8 @@
 // agrivo calibrate as a user runs it: real OpenCV images, simulated ground boards, bad input.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <opencv2/imgcodecs.hpp>
 
 #include "agrivo/camera/ground_plane.h"
@@ -51,6 +53,20 @@ TEST(CalibrateCli, IntrinsicsOnTheRealImagesWritesBothFiles) {
     EXPECT_NEAR(c.camera.cy, 235.5708, 0.005 * 235.5708) << f;
     EXPECT_EQ(c.camera.model, DistortionModel::kRadTan);
   }
+}
+
+// An output folder that cannot be made is a clear error naming it, not an internal one.
+TEST(CalibrateCli, AnOutputFolderThatCannotBeMadeIsAClearError) {
+  const fs::path dir = test::scratchDir("calib_cli_out");
+  {
+    std::ofstream file(dir / "a_file");
+    file << "not a folder\n";
+  }
+  const auto r = runCli("calibrate intrinsics --images " + data("left*.jpg") + " --board 9x6 --square 0.025 -o " +
+                        q(dir / "a_file" / "sub" / "sensor.yaml"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find((dir / "a_file" / "sub").string() + ": cannot create folder"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
 }
 
 TEST(CalibrateCli, WrongBoardSizeIsReportedPerImageAndOverall) {

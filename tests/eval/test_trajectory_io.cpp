@@ -75,7 +75,14 @@ TEST(TrajectoryIo, StreamingWriterKeepsEveryRowWrittenSoFar) {
   EXPECT_EQ(out.rows(), t.size());
   expectSame(t, readTrajectory(dir / "s.tum").trajectory);
   EXPECT_THROW(out.write(t[0]), InvalidArgument);
-  EXPECT_THROW(TrajectoryWriter(dir / "no_such_dir" / "x.tum"), IoError);
+  try {
+    TrajectoryWriter missing(dir / "no_such_dir" / "x.tum");
+    ADD_FAILURE() << "no error for a folder that does not exist";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("the folder " + (dir / "no_such_dir").string() + " does not exist"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(TrajectoryIo, RoundTripEurocAndKitti) {
