@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -446,7 +447,9 @@ struct GroundArgs {
   bool force = false;
 };
 
-SE3d parseBoardPose(const std::string& text) {
+// Comma-separated numbers for an option: between min_count and max_count of them, each finite.
+std::vector<double> parseNumbers(const std::string& text, const std::string& option, const std::string& form,
+                                 std::size_t min_count, std::size_t max_count) {
   std::vector<double> v;
   std::stringstream ss(text);
   std::string item;
@@ -456,11 +459,18 @@ SE3d parseBoardPose(const std::string& text) {
       v.push_back(std::stod(item, &n));
       if (n != item.size()) throw std::invalid_argument(item);
     } catch (const std::logic_error&) {
-      throw CLI::ValidationError("--board-pose", "\"" + text + "\" is not X,Y,YAW_DEG[,Z] (metres, degrees)");
+      throw CLI::ValidationError(option, fmt::format("\"{}\" is not {}", text, form));
     }
+    if (!std::isfinite(v.back()))
+      throw CLI::ValidationError(option, fmt::format("\"{}\": '{}' is not a finite number", text, item));
   }
-  if (v.size() < 3 || v.size() > 4)
-    throw CLI::ValidationError("--board-pose", "\"" + text + "\" is not X,Y,YAW_DEG[,Z] (metres, degrees)");
+  if (v.size() < min_count || v.size() > max_count)
+    throw CLI::ValidationError(option, fmt::format("\"{}\" is not {}", text, form));
+  return v;
+}
+
+SE3d parseBoardPose(const std::string& text) {
+  const std::vector<double> v = parseNumbers(text, "--board-pose", "X,Y,YAW_DEG[,Z] (metres, degrees)", 3, 4);
   return boardOnGround(v[0], v[1], deg2rad(v[2]), v.size() == 4 ? v[3] : 0.0);
 }
 
@@ -498,6 +508,9 @@ void writeGround(const std::string& out, CameraCalibration calib, const SE3d& T_
 
 void runGroundBoard(const GroundArgs& a, const CameraCalibration& cam, Context& ctx) {
   const BoardSpec spec = toSpec(a.board);
+  // The poses are checked before the images are searched for the board.
+  std::vector<SE3d> poses;
+  for (const std::string& text : a.board_poses) poses.push_back(parseBoardPose(text));
   const DetectedSet set = detectSet(a.images, spec, toDetection(a.board), "board images");
   if (set.width != cam.camera.width || set.height != cam.camera.height)
     throw Error(fmt::format("the images are {}x{} but the camera in {} is {}x{}", set.width, set.height, a.camera,
@@ -518,7 +531,7 @@ void runGroundBoard(const GroundArgs& a, const CameraCalibration& cam, Context& 
                                "(use a board with an odd and an even number of corners, e.g. 9x6)\n",
                                name);
     views.push_back({makeView(name, set.detections[k]),
-                     parseBoardPose(a.board_poses.size() == 1 ? a.board_poses[0] : a.board_poses[k])});
+                     poses.size() == 1 ? poses[0] : poses[k]});
   }
   const GroundBoardResult r = calibrateGroundFromBoard(cam.camera, views);
   if (!r.ok) {
@@ -576,7 +589,12 @@ void runGroundStereo(const GroundArgs& a, const CameraCalibration& c0, Context& 
 
 void runGroundDrive(const GroundArgs& a, const CameraCalibration& cam, Context& ctx) {
   if (!cam.has_T_BS) throw Error(a.camera + ": the drive method refines a nominal T_BS; the file has none");
-  if (!(a.distance > 0.0)) throw CLI::RequiredError("--distance (the known distance driven, m)");
+  if (a.distance == 0.0) throw CLI::RequiredError("--distance (the known distance driven, m)");
+  if (!(a.distance > 0.0) || !std::isfinite(a.distance))
+    throw CLI::ValidationError("--distance", fmt::format("the distance driven must be a positive number of metres, got {}",
+                                                         a.distance));
+  if (!(a.distance_std >= 0.0) || !std::isfinite(a.distance_std))
+    throw CLI::ValidationError("--distance-std", fmt::format("the tolerance must be >= 0 m, got {}", a.distance_std));
   // Decode the drive once, keep the gray images in memory (a short drive: a few hundred frames).
   SequenceOptions so;
   so.calib = a.camera;
@@ -628,24 +646,6 @@ void runGroundDrive(const GroundArgs& a, const CameraCalibration& cam, Context& 
   ctx.exit_code = 0;
 }
 
-std::vector<double> parseNumbers(const std::string& text, const std::string& option, const std::string& form,
-                                 std::size_t count) {
-  std::vector<double> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      std::size_t n = 0;
-      v.push_back(std::stod(item, &n));
-      if (n != item.size()) throw std::invalid_argument(item);
-    } catch (const std::logic_error&) {
-      throw CLI::ValidationError(option, fmt::format("\"{}\" is not {}", text, form));
-    }
-  }
-  if (v.size() != count) throw CLI::ValidationError(option, fmt::format("\"{}\" is not {}", text, form));
-  return v;
-}
-
 void runGroundPair(const GroundArgs& a, const CameraCalibration& cam, Context& ctx) {
   if (a.pair.size() != 2) throw CLI::ValidationError("--pair", "give two images: IMG0 IMG1");
   if (a.poses.empty() == a.camera_motion.empty())
@@ -656,7 +656,7 @@ void runGroundPair(const GroundArgs& a, const CameraCalibration& cam, Context& c
   std::string motion_from;
   if (!a.poses.empty()) {
     if (a.pose_rows.empty()) throw CLI::RequiredError("--pose-rows (the rows of IMG0 and IMG1 in --poses)");
-    const std::vector<double> rows = parseNumbers(a.pose_rows, "--pose-rows", "I,J (two row numbers, from 0)", 2);
+    const std::vector<double> rows = parseNumbers(a.pose_rows, "--pose-rows", "I,J (two row numbers, from 0)", 2, 2);
     const LoadedTrajectory tr = readTrajectory(a.poses);
     for (double r : rows)
       if (r < 0.0 || r != std::floor(r) || r >= static_cast<double>(tr.trajectory.size()))
@@ -667,7 +667,7 @@ void runGroundPair(const GroundArgs& a, const CameraCalibration& cam, Context& c
     motion_from = fmt::format("{} ({}), rows {} and {}", a.poses, toString(tr.format), i, j);
   } else {
     const std::vector<double> v =
-        parseNumbers(a.camera_motion, "--camera-motion", "X,Y,Z,ROLL_DEG,PITCH_DEG,YAW_DEG (metres, degrees)", 6);
+        parseNumbers(a.camera_motion, "--camera-motion", "X,Y,Z,ROLL_DEG,PITCH_DEG,YAW_DEG (metres, degrees)", 6, 6);
     T_c0_c1 = SE3d::fromRollPitchYaw(deg2rad(v[3]), deg2rad(v[4]), deg2rad(v[5]), Eigen::Vector3d(v[0], v[1], v[2]));
     motion_from = "--camera-motion";
   }

@@ -69,6 +69,34 @@ TEST(CalibrateCli, AnOutputFolderThatCannotBeMadeIsAClearError) {
   EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
 }
 
+// Numbers that are given but unusable are named as such (not as missing), before any image is read.
+TEST(CalibrateCli, BadDistancesAndPosesAreUsageErrorsNamingTheValue) {
+  const fs::path dir = test::scratchDir("calib_cli_numbers");
+  {
+    std::ofstream yaml(dir / "sensor.yaml");
+    yaml << "%YAML:1.0\nsensor_type: camera\nT_BS:\n  cols: 4\n  rows: 4\n"
+            "  data: [0.0, -0.342, 0.9397, 0.2, -1.0, 0.0, 0.0, 0.0, 0.0, -0.9397, -0.342, 0.9, 0.0, 0.0, 0.0, 1.0]\n"
+            "body_frame: ground\nrate_hz: 10.0\nresolution: [640, 480]\ncamera_model: pinhole\n"
+            "intrinsics: [535.0, 535.0, 319.5, 239.5]\ndistortion_model: radtan\n"
+            "distortion_coefficients: [0.0, 0.0, 0.0, 0.0]\n";
+  }
+  const std::string ground = "calibrate ground --camera " + q(dir / "sensor.yaml") + " -o " + q(dir / "out.yaml");
+  const std::string drive = ground + " --drive " + q(dir / "no_drive");
+  for (const std::pair<std::string, std::string>& c : std::vector<std::pair<std::string, std::string>>{
+           {drive + " --distance -1", "--distance: the distance driven must be a positive number of metres, got -1"},
+           {drive + " --distance nan", "got nan"},
+           {drive + " --distance 0.5 --distance-std -0.01", "--distance-std: the tolerance must be >= 0 m"},
+           {ground + " --images " + data("left*.jpg") + " --board-pose nan,0,0", "'nan' is not a finite number"},
+           {ground + " --images " + data("left*.jpg") + " --board-pose 1,2", "is not X,Y,YAW_DEG[,Z]"},
+           {ground + " --pair a.png b.png --camera-motion 0,0,inf,0,0,0", "'inf' is not a finite number"}}) {
+    const auto r = runCli(c.first);
+    EXPECT_EQ(r.exit_code, 2) << c.first << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.second), std::string::npos) << c.first << "\n" << r.err;
+    EXPECT_EQ(r.out.find("board images"), std::string::npos) << "the images were searched first: " << c.first;
+  }
+  EXPECT_NE(runCli(drive).err.find("--distance (the known distance driven, m) is required"), std::string::npos);
+}
+
 TEST(CalibrateCli, WrongBoardSizeIsReportedPerImageAndOverall) {
   const fs::path dir = test::scratchDir("calib_cli");
   const auto r = runCli("calibrate intrinsics --images " + data("left0[1-3].jpg") + " --board 8x5 -o " +
