@@ -185,17 +185,19 @@ TEST(Catalogue, EveryNameResolvesWithADescription) {
 
 // What would write outside the output folder, overflow the time stamps or exhaust memory is
 // refused before anything is rendered, with a message that says what is wrong.
+// Why validate() refuses a scenario ("" when it does not).
+std::string refusal(const Scenario& s) {
+  try {
+    s.validate();
+  } catch (const InvalidArgument& e) {
+    return std::string(e.what());
+  }
+  return std::string();
+}
+
 TEST(Catalogue, NamesTimesAndSizesThatCannotBeWrittenAreRefused) {
   const Scenario good = namedScenario("mono-straight-tape-0.15m");
   ASSERT_NO_THROW(good.validate());
-  auto refusal = [](const Scenario& s) {
-    try {
-      s.validate();
-    } catch (const InvalidArgument& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
   for (const std::string& name :
        std::vector<std::string>{"../evil", "a/b", "/abs", ".", "..", "cam 0", "cam\\0", std::string(65, 'a')}) {
     Scenario s = good;
@@ -241,14 +243,6 @@ TEST(Catalogue, AnUnevenBoxIsCheckedWhateverTheMaterial) {
   Scenario good = namedScenario("mono-straight-tape-0.15m");
   ASSERT_EQ(good.scene.ground.material.find("_uneven"), std::string::npos);
   ASSERT_NO_THROW(good.validate());
-  auto refusal = [](const Scenario& s) {
-    try {
-      s.validate();
-    } catch (const InvalidArgument& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
   const std::vector<std::pair<std::function<void(UnevenBoxParams&)>, std::string>> bad = {
       {[](UnevenBoxParams& b) { b.holes = -1; }, "holes must be in [0, 1000]"},
       {[](UnevenBoxParams& b) { b.holes = 1001; }, "holes must be in [0, 1000]"},
