@@ -79,8 +79,17 @@ TEST(TrajectoryIo, StreamingWriterKeepsEveryRowWrittenSoFar) {
     TrajectoryWriter missing(dir / "no_such_dir" / "x.tum");
     ADD_FAILURE() << "no error for a folder that does not exist";
   } catch (const IoError& e) {
-    EXPECT_NE(std::string(e.what()).find("the folder " + (dir / "no_such_dir").string() + " does not exist"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find((dir / "no_such_dir").string() + ": no such folder"), std::string::npos)
+        << e.what();
+  }
+  {
+    std::ofstream file(dir / "a_file");
+  }
+  try {
+    TrajectoryWriter under_a_file(dir / "a_file" / "x.tum");
+    ADD_FAILURE() << "no error for a path under a file";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find((dir / "a_file").string() + " is not a folder"), std::string::npos)
         << e.what();
   }
 }

@@ -341,7 +341,9 @@ TrajectoryWriter::TrajectoryWriter(const std::filesystem::path& file, Trajectory
     std::error_code ec;
     const std::filesystem::path dir = file.parent_path();
     if (!dir.empty() && !std::filesystem::is_directory(dir, ec))
-      throw IoError(file.string(), 0, "cannot open file for writing: the folder " + dir.string() + " does not exist");
+      throw IoError(file.string(), 0,
+                    "cannot open file for writing: " + dir.string() +
+                        (std::filesystem::exists(dir, ec) ? " is not a folder" : ": no such folder"));
     throw IoError(file.string(), 0, "cannot open file for writing");
   }
   if (format_ == TrajectoryFormat::kTum) *out_ << "# t[s] x y z qx qy qz qw\n";
