@@ -75,23 +75,20 @@ TEST(TrajectoryIo, StreamingWriterKeepsEveryRowWrittenSoFar) {
   EXPECT_EQ(out.rows(), t.size());
   expectSame(t, readTrajectory(dir / "s.tum").trajectory);
   EXPECT_THROW(out.write(t[0]), InvalidArgument);
-  try {
-    TrajectoryWriter missing(dir / "no_such_dir" / "x.tum");
-    ADD_FAILURE() << "no error for a folder that does not exist";
-  } catch (const IoError& e) {
-    EXPECT_NE(std::string(e.what()).find((dir / "no_such_dir").string() + ": no such folder"), std::string::npos)
-        << e.what();
-  }
-  {
-    std::ofstream file(dir / "a_file");
-  }
-  try {
-    TrajectoryWriter under_a_file(dir / "a_file" / "x.tum");
-    ADD_FAILURE() << "no error for a path under a file";
-  } catch (const IoError& e) {
-    EXPECT_NE(std::string(e.what()).find((dir / "a_file").string() + " is not a folder"), std::string::npos)
-        << e.what();
-  }
+  // An output that cannot be opened names the folder and why.
+  auto openError = [](const std::filesystem::path& file) {
+    try {
+      TrajectoryWriter w(file);
+    } catch (const IoError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string missing = openError(dir / "no_such_dir" / "x.tum");
+  EXPECT_NE(missing.find((dir / "no_such_dir").string() + ": no such folder"), std::string::npos) << missing;
+  { std::ofstream file(dir / "a_file"); }
+  const std::string under_a_file = openError(dir / "a_file" / "x.tum");
+  EXPECT_NE(under_a_file.find((dir / "a_file").string() + " is not a folder"), std::string::npos) << under_a_file;
 }
 
 TEST(TrajectoryIo, RoundTripEurocAndKitti) {
