@@ -24,6 +24,7 @@
 #include "agrivo/geometry/angles.h"
 #include "agrivo/io/calibration_io.h"
 #include "agrivo/io/calibration_report.h"
+#include "agrivo/io/files.h"
 #include "agrivo/io/sequence.h"
 #include "agrivo/io/trajectory_io.h"
 #include "commands.h"
@@ -244,13 +245,7 @@ bool mayWrite(bool trustworthy, const std::vector<std::string>& problems, bool f
 }
 
 void writeBoth(const fs::path& sensor_yaml, const std::string& opencv_yaml, const CameraCalibration& calib) {
-  if (sensor_yaml.has_parent_path()) {
-    const fs::path dir = sensor_yaml.parent_path();
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec || !fs::is_directory(dir))
-      throw IoError(dir.string(), 0, "cannot create folder: " + (ec ? ec.message() : std::string("not a folder")));
-  }
+  if (sensor_yaml.has_parent_path()) createFolders(sensor_yaml.parent_path());
   writeSensorYaml(sensor_yaml, calib);
   fs::path ocv = opencv_yaml.empty() ? fs::path(sensor_yaml).replace_extension(".opencv.yml") : fs::path(opencv_yaml);
   writeOpenCvYaml(ocv, calib);

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "agrivo/core/error.h"
+#include "agrivo/io/files.h"
 #include "agrivo/io/scenario_io.h"
 #include "agrivo/io/trajectory_io.h"
 
@@ -13,14 +14,6 @@ namespace agrivo {
 namespace fs = std::filesystem;
 
 namespace {
-
-void makeDir(const fs::path& p) {
-  std::error_code ec;
-  fs::create_directories(p, ec);
-  if (ec || !fs::is_directory(p))
-    throw IoError(p.string(), 0,
-                  "cannot create folder: " + (ec ? ec.message() : std::string("not a folder")));
-}
 
 void removeTree(const fs::path& p) {
   std::error_code ec;
@@ -47,13 +40,13 @@ AslWriter::AslWriter(const fs::path& dir, const sim::SequenceSimulator& simulato
   std::error_code ec;
   if (fs::exists(dir_, ec) && !fs::is_directory(dir_, ec))
     throw IoError(dir_.string(), 0, "output exists and is not a folder");
-  makeDir(dir_);
+  createFolders(dir_);
   const auto cams = simulator.writtenCalibrations();
   for (const auto& c : cams) removeTree(dir_ / c.name);
   removeTree(dir_ / "state_groundtruth_estimate0");
   for (const auto& c : cams) {
     const fs::path cam_dir = dir_ / c.name;
-    makeDir(cam_dir / "data");
+    createFolders(cam_dir / "data");
     writeSensorYaml(cam_dir / "sensor.yaml", toCameraCalibration(c));
     const fs::path csv = cam_dir / "data.csv";
     auto f = std::make_unique<std::ofstream>(csv, std::ios::binary | std::ios::trunc);
@@ -65,7 +58,7 @@ AslWriter::AslWriter(const fs::path& dir, const sim::SequenceSimulator& simulato
     camera_names_.push_back(c.name);
   }
   const Trajectory gt = simulator.groundTruth();
-  makeDir(dir_ / "state_groundtruth_estimate0");
+  createFolders(dir_ / "state_groundtruth_estimate0");
   writeTrajectory(dir_ / "state_groundtruth_estimate0" / "data.csv", gt, TrajectoryFormat::kEuroc);
   writeTrajectory(dir_ / "groundtruth.tum", gt, TrajectoryFormat::kTum);
   writeScenarioYaml(dir_ / "scenario.yaml", simulator.scenario());
