@@ -27,12 +27,13 @@ Camera camera640(double f) {
 enum Rig { kDown = 0, kMono = 1 };
 
 void renderLoop(benchmark::State& state, MaterialPtr material, Rig rig, int threads, bool moving = true,
-                bool raster_ground = true) {
+                bool raster_ground = true, bool packet_march = true) {
   auto scene = std::make_shared<Scene>();
   scene->ground = std::make_shared<Terrain>(material);
   RenderOptions opt;
   opt.threads = threads;
   opt.raster_ground = raster_ground;
+  opt.packet_march = packet_march;
   const Camera cam = rig == kDown ? camera640(574.0) : camera640(535.0);
   const SE3d T_BS = rig == kDown ? cameraMountPose(0, 0, 0.453, kPi / 2) : cameraMountPose(0.2, 0, 0.9, deg2rad(20));
   Renderer r(scene, cam, T_BS, opt);
@@ -87,4 +88,12 @@ void BM_March(benchmark::State& s, const char* name) {
 }
 BENCHMARK_CAPTURE(BM_March, soil, "soil")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_March, sugar_beet_weeds_uneven, "sugar_beet_weeds_uneven")->Arg(1)->Unit(benchmark::kMillisecond);
+// The tilted camera's height fields with every ray marched one by one
+// (RenderOptions::packet_march off), to compare with BM_Flat above in the same run.
+void BM_OneByOne(benchmark::State& s, const char* name) {
+  renderLoop(s, makeMaterial(name, 1), kMono, 1, true, true, false);
+}
+BENCHMARK_CAPTURE(BM_OneByOne, soil, "soil")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OneByOne, sand, "sand")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OneByOne, gravel, "gravel")->Unit(benchmark::kMillisecond);
 }  // namespace

@@ -305,6 +305,7 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
   const bool flat = ground.isFlat() && sc.boxes.empty();
   const double h0 = ground.flatHeight();
   Terrain::Sampler sampler(ground);
+  sampler.setPacketMarch(options_.packet_march);
   // One texture sampler per textured box, made on first use (benches: half the image).
   std::vector<std::unique_ptr<Terrain::Sampler>> box_samplers(sc.boxes.size());
 

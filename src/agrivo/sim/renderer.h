@@ -26,6 +26,9 @@ struct RenderOptions {
   /// (GroundRaster: the march's hits, much faster) and march only the rays it leaves;
   /// false: march every ray (Terrain::Sampler::firstHits).
   bool raster_ground = true;
+  /// March the rays of a pixel's sub-samples four at a time, in vector lanes, where the CPU
+  /// can (Terrain::Sampler::setPacketMarch: the same crossings); false: one by one.
+  bool packet_march = true;
   bool Check(std::string* why) const;
 };
 

@@ -228,6 +228,35 @@ Terrain::Sampler::SurfaceHit Terrain::Sampler::firstHit(const Eigen::Vector3d& o
 void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count,
                                  const double* t0s, const double* t1s, const double* pixel_angles,
                                  SurfaceHit* hits) {
+  if (!packets_ || terrain_.flat_ || count < 4 || !packetMarchAvailable()) {
+    marchEach(o, dirs, count, t0s, t1s, pixel_angles, hits);
+    return;
+  }
+  // In chunks: the rays the packets leave are gathered for the one-by-one march.
+  constexpr int kChunk = 64;
+  int left[kChunk];
+  double left_t0[kChunk], left_t1[kChunk], left_angle[kChunk];
+  Eigen::Vector3d left_dirs[kChunk];
+  SurfaceHit left_hits[kChunk];
+  for (int base = 0; base < count; base += kChunk) {
+    const int m = std::min(kChunk, count - base);
+    const int n_left =
+        marchPackets(o, dirs + base, m, t0s + base, t1s + base, pixel_angles + base, hits + base, left, left_t0);
+    if (n_left == 0) continue;
+    for (int i = 0; i < n_left; ++i) {
+      const int k = base + left[i];
+      left_dirs[i] = dirs[k];
+      left_t1[i] = t1s[k];
+      left_angle[i] = pixel_angles[k];
+    }
+    marchEach(o, left_dirs, n_left, left_t0, left_t1, left_angle, left_hits);
+    for (int i = 0; i < n_left; ++i) hits[base + left[i]] = left_hits[i];
+  }
+}
+
+void Terrain::Sampler::marchEach(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count,
+                                 const double* t0s, const double* t1s, const double* pixel_angles,
+                                 SurfaceHit* hits) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const double oz = o.z();
   const double max_h = terrain_.max_h_, min_h = terrain_.min_h_;

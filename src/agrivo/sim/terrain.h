@@ -134,10 +134,31 @@ class Terrain {
     /// firstHit for count rays from o (ray k: direction dirs[k], range [t0s[k], t1s[k]),
     /// pixel_angles[k]), their marches interleaved so that their memory and arithmetic
     /// latencies overlap: the same hits as count calls of firstHit.
+    /// Consecutive rays (the sub-samples of one pixel) are marched four at a time, in the
+    /// lanes of vector operations, where they start at one level in one tile: the same cells
+    /// crossed, the same quadratic solved in each (to rounding, about 1e-12 m: a ray enters a
+    /// block's first cell at the cell's boundary there, at the block's maximum in the march).
+    /// A ray is handed to the one-by-one march where it would leave the tile or take a
+    /// coarser level, where its four start apart, and for fewer than four rays.
     void firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
                    const double* t1s, const double* pixel_angles, SurfaceHit* hits);
+    /// Whether firstHits marches rays four at a time (default true); false: every ray one by
+    /// one (for comparison).
+    void setPacketMarch(bool on) { packets_ = on; }
+    /// Whether this CPU runs the four-lane march: on x86-64 with AVX2 (elsewhere every ray is
+    /// marched one by one, whatever setPacketMarch says).
+    static bool packetMarchAvailable();
 
    private:
+    /// firstHits one ray at a time (their steps interleaved).
+    void marchEach(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
+                   const double* t1s, const double* pixel_angles, SurfaceHit* hits);
+    /// The four-lane march of rays 4k .. 4k + 3 (terrain_packets.cpp): fills hits[] for the
+    /// rays it finishes; the others' indices go to left[], with where the one-by-one march
+    /// takes each up (left_t0[]); returns how many those are (count % 4 of them the last).
+    int marchPackets(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
+                     const double* t1s, const double* pixel_angles, SurfaceHit* hits, int* left,
+                     double* left_t0);
     struct Slot {
       int level = -1;
       std::int64_t ix = 0, iy = 0;
@@ -172,6 +193,7 @@ class Terrain {
     std::vector<double> inv_texel_;  ///< 1 / texel size of each level
     std::vector<double> texel_;      ///< texel size of each level (m)
     double max_level_ = 0.0;         ///< levels - 1
+    bool packets_ = true;            ///< see setPacketMarch
   };
 
  private:

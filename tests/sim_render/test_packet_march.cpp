@@ -1,0 +1,108 @@
+// The four-lane ray march (Terrain::Sampler::firstHits with setPacketMarch) against the
+// one-by-one march it stands in for.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "agrivo/sim/material_library.h"
+#include "render_fixtures.h"
+
+namespace agrivo::sim::test {
+namespace {
+
+struct Agreement {
+  long rays = 0, hits = 0, differ = 0;
+};
+
+// Every sub-sample ray of a frame (2x2, the renderer's order: a pixel's four together), marched
+// in chunks of 64 as the renderer does, four at a time and one by one.
+Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws) {
+  constexpr int ss = 2;
+  const Eigen::Matrix3d R = T_ws.rotation();
+  const Eigen::Vector3d o = T_ws.translation();
+  std::vector<Eigen::Vector3d> dirs;
+  std::vector<double> angles;
+  for (int v = 0; v < cam.height; ++v)
+    for (int u = 0; u < cam.width; ++u)
+      for (int sy = 0; sy < ss; ++sy)
+        for (int sx = 0; sx < ss; ++sx) {
+          Eigen::Vector3d ray;
+          if (!cam.unproject({u - 0.5 + (sx + 0.5) / ss, v - 0.5 + (sy + 0.5) / ss}, &ray)) continue;
+          const Eigen::Vector3d d = R * ray;
+          dirs.push_back(d);
+          angles.push_back(1.0 / (cam.fx * ss) / std::sqrt(std::max(-d.z(), 1e-3)));
+        }
+  Terrain::Sampler packed(*scene.ground), each(*scene.ground);
+  each.setPacketMarch(false);
+  Agreement a;
+  constexpr int kChunk = 64;
+  std::vector<double> t0(kChunk, 0.0), t1(kChunk, scene.max_range_m);
+  Terrain::Sampler::SurfaceHit p[kChunk], e[kChunk];
+  for (std::size_t base = 0; base < dirs.size(); base += kChunk) {
+    const int m = static_cast<int>(std::min<std::size_t>(kChunk, dirs.size() - base));
+    packed.firstHits(o, dirs.data() + base, m, t0.data(), t1.data(), angles.data() + base, p);
+    each.firstHits(o, dirs.data() + base, m, t0.data(), t1.data(), angles.data() + base, e);
+    for (int k = 0; k < m; ++k) {
+      ++a.rays;
+      if (e[k].t > 0.0) ++a.hits;
+      const bool same = (p[k].t < 0.0 && e[k].t < 0.0) ||
+                        (std::fabs(p[k].t - e[k].t) < 1e-9 && std::fabs(p[k].dzdx - e[k].dzdx) < 1e-6 &&
+                         std::fabs(p[k].dzdy - e[k].dzdy) < 1e-6);
+      if (!same) ++a.differ;
+    }
+  }
+  return a;
+}
+
+std::shared_ptr<Scene> materialScene(const std::string& name) {
+  auto scene = std::make_shared<Scene>();
+  scene->ground = std::make_shared<Terrain>(makeMaterial(name, 1));
+  return scene;
+}
+
+}  // namespace
+
+// The same crossings, ray for ray, under both seeds' rigs, over relief of several kinds and at
+// headings that send the rays towards -x and -y as well (tile edges and level changes, where a
+// ray is handed to the one-by-one march, are crossed by many of them).
+TEST(PacketMarch, HitsAreTheOneByOneMarchs) {
+  if (!Terrain::Sampler::packetMarchAvailable()) GTEST_SKIP() << "no AVX2 here: every ray is marched one by one";
+  const Camera mono = monoCamera().scaled(320, 240);
+  Camera down = downCamera();
+  down.width = 320;
+  down.height = 240;
+  down.cx = 159.5;
+  down.cy = 119.5;
+  for (const char* name : {"soil", "sand", "gravel", "sugar_beet_weeds_uneven", "grass"}) {
+    auto scene = materialScene(name);
+    for (double yaw : {0.0, 2.5}) {
+      const SE3d body = SE3d::fromYaw(yaw, {-3.7, 1.9, 0.0});
+      for (const bool tilted : {true, false}) {
+        const Agreement a =
+            compare(*scene, tilted ? mono : down, body * (tilted ? monoMount() : downMount()));
+        EXPECT_GT(a.hits, a.rays / 2) << name;
+        EXPECT_EQ(a.differ, 0) << name << (tilted ? " tilted" : " downward") << ", yaw " << yaw << ": " << a.differ
+                               << " of " << a.rays << " rays differ";
+      }
+    }
+  }
+}
+
+// Frames rendered with the four-lane march are the one-by-one march's.
+TEST(PacketMarch, FramesAreTheOneByOneMarchs) {
+  if (!Terrain::Sampler::packetMarchAvailable()) GTEST_SKIP() << "no AVX2 here: every ray is marched one by one";
+  auto scene = materialScene("soil");
+  const Camera cam = monoCamera().scaled(320, 240);
+  RenderOptions on, off;
+  off.packet_march = false;
+  const SE3d pose = SE3d::fromYaw(0.3, {0.4, -0.2, 0.0});
+  const cv::Mat a = Renderer(scene, cam, monoMount(), on).renderRadiance(pose, 0);
+  const cv::Mat b = Renderer(scene, cam, monoMount(), off).renderRadiance(pose, 0);
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  EXPECT_LE(cv::countNonZero(diff > 1e-6), 3);
+}
+
+}  // namespace agrivo::sim::test
