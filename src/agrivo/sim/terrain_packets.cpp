@@ -97,6 +97,18 @@ inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
   return none ? minus_one : tau;
 }
 
+// One packet's march: its four lanes' rays and the march's state of each (see marchPackets).
+struct Packet {
+  int base;  // its first ray
+  const float* h;
+  const float* bm;
+  double px0, py0, inv;
+  D4 dz, du, dw, inv_dz, te, inv_du, inv_dw, step_x, step_y, inf_x, inf_y, nudge, t_level_up;
+  D4 si, sj, up_xd, up_yd, dtbx, dtby;
+  D4 t, bx, by, tbx, tby, ci, cj, ta, tx, ty, t_leave;
+  I4 active, in_cells;
+};
+
 }  // namespace
 
 int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count,
@@ -117,7 +129,14 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
   };
 
   const int full = count - count % 4;
-  for (int base = 0; base < full; base += 4) {
+  // Up to 16 packets march together, one step each in turn, so that their memory and
+  // arithmetic latencies overlap (as the one-by-one march's rays do).
+  constexpr int kPackets = 16;
+  Packet packs[kPackets];
+  for (int first_ray = 0; first_ray < full; first_ray += 4 * kPackets) {
+  int np = 0;
+  const int end_ray = full < first_ray + 4 * kPackets ? full : first_ray + 4 * kPackets;
+  for (int base = first_ray; base < end_ray; base += 4) {
     D4 dx, dy, dz, t0v, t1v, pa;
     for (int k = 0; k < 4; ++k) {
       const Eigen::Vector3d& d = dirs[base + k];
@@ -189,15 +208,16 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
     // Down to the tile's maximum, where the ray passes above it (as the march's locate; one
     // that leaves the tile first goes on in the march from the next tile).
     const double tile_max = static_cast<double>(tile.max_height);
-    D4 ta = ts;
-    // The lanes' cells (i, j) in the tile, as doubles (exact integers: all their arithmetic and
-    // tests are then native vector operations), and how many cells along x and y each is from
-    // the edge of its 8 x 8 block in the direction it goes.
-    D4 ci = zero, cj = zero, edge_x = zero, edge_y = zero;
+    // Each lane as the march's state: where it is (t), its block (bx, by) in the tile and where
+    // it crosses the next block boundary along x and y (tbx, tby), as doubles (exact integers
+    // for the indices: all their arithmetic and tests are native vector operations); once in a
+    // block's cells, its cell (ci, cj), where it entered it (ta), where it crosses the next
+    // cell boundaries (tx, ty) and where it leaves the block or its range (t_leave).
+    D4 t = ts, bx = zero, by = zero;
     for (int k = 0; k < 4; ++k) {
       if (!live[k]) continue;
-      double t = ts[k];
-      if (oz + t * dz[k] > tile_max) {
+      double tk = ts[k];
+      if (oz + tk * dz[k] > tile_max) {
         const double leave_x = leaveAt(gx0, inv_du[k], ti0, n), leave_y = leaveAt(gy0, inv_dw[k], tj0, n);
         const double t_tile = leave_y < leave_x ? leave_y : leave_x;  // std::min
         const double t_below = (tile_max - oz) * inv_dz[k];
@@ -206,94 +226,175 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
           live[k] = 0;
           continue;
         }
-        t = t_below;
-        gi[k] = clampIndex(floorTexel(gx0 + t * du[k]), ti0, ti0 + n - 1);
-        gj[k] = clampIndex(floorTexel(gy0 + t * dw[k]), tj0, tj0 + n - 1);
+        tk = t_below;
+        gi[k] = clampIndex(floorTexel(gx0 + tk * du[k]), ti0, ti0 + n - 1);
+        gj[k] = clampIndex(floorTexel(gy0 + tk * dw[k]), tj0, tj0 + n - 1);
       }
-      ta[k] = t;
-      const std::int64_t i = gi[k] - ti0, j = gj[k] - tj0;
-      ci[k] = static_cast<double>(i);
-      cj[k] = static_cast<double>(j);
-      // Cells to the block's edge: the cell's index within its block, from the far side.
-      const auto bi = static_cast<int>(i & (kBlock - 1)), bj = static_cast<int>(j & (kBlock - 1));
-      edge_x[k] = dx[k] > 0.0 ? kBlock - bi : bi + 1;
-      edge_y[k] = dy[k] > 0.0 ? kBlock - bj : bj + 1;
+      t[k] = tk;
+      bx[k] = static_cast<double>(static_cast<int>(gi[k] - ti0) / kBlock);
+      by[k] = static_cast<double>(static_cast<int>(gj[k] - tj0) / kBlock);
     }
-    // The cell walk, one cell a round for each lane still walking.
-    const D4 one = splat(1.0);
-    const D4 si = up_x ? one : -one, sj = up_y ? one : -one;
-    const D4 up_xd = up_x ? one : zero, up_yd = up_y ? one : zero;
-    D4 tx = (ci + up_xd - px0) * inv_du + inf_x;
-    D4 ty = (cj + up_yd - py0) * inv_dw + inf_y;
-    const D4 block = splat(kBlock), last = splat(n - 1);
-    const float* h = tile.height.data();
-    const D4 stride_d = splat(static_cast<double>(stride));
-    I4 active = live;
-    while (any(active)) {
-      const D4 tb = vmin(vmin(tx, ty), te);
-      const J4 idx = __builtin_convertvector(active ? ci * stride_d + cj : zero, J4);
-      F4 v00, v10, v01, v11;
-      for (int k = 0; k < 4; ++k) {
-        const float* c = h + idx[k];
-        v00[k] = c[0];
-        v10[k] = c[stride];
-        v01[k] = c[1];
-        v11[k] = c[stride + 1];
-      }
-      const F4 m0 = v00 < v10 ? v10 : v00, m1 = v01 < v11 ? v11 : v01;
-      const D4 cmax = __builtin_convertvector(m0 < m1 ? m1 : m0, D4);
-      const I4 below = active & (splat(oz) + tb * dz <= cmax);
-      if (any(below)) {
-        const D4 a00 = __builtin_convertvector(v00, D4), a10 = __builtin_convertvector(v10, D4),
-                 a01 = __builtin_convertvector(v01, D4), a11 = __builtin_convertvector(v11, D4);
-        const D4 ua = px0 + ta * du - ci;
-        const D4 wa = py0 + ta * dw - cj;
-        const D4 e10 = a10 - a00, e01 = a01 - a00;
-        const D4 kk = a00 - a10 - a01 + a11;
-        const D4 f0 = oz + ta * dz - (a00 + e10 * ua + e01 * wa + kk * ua * wa);
-        const D4 f1 = dz - (e10 + kk * wa) * du - (e01 + kk * ua) * dw;
-        const D4 f2 = -kk * du * dw;
-        const D4 root = firstBilinearRoots(f0, f1, f2, vmax(tb - ta, zero));
-        const D4 tau = f0 <= zero ? zero : root;
-        const I4 hit = below & (tau >= zero);
-        if (any(hit)) {
-          for (int k = 0; k < 4; ++k) {
-            if (!hit[k]) continue;
-            SurfaceHit& s = hits[base + k];
-            s.t = ta[k] + tau[k];
-            s.dzdx = (e10[k] + kk[k] * (wa[k] + tau[k] * dw[k])) * inv;
-            s.dzdy = (e01[k] + kk[k] * (ua[k] + tau[k] * du[k])) * inv;
-          }
-          active &= ~hit;
+    if (!any(live)) continue;
+    const D4 one = splat(1.0), block = splat(kBlock);
+    Packet& q = packs[np++];
+    q.base = base;
+    q.h = tile.height.data();
+    q.bm = tile.block_max.data();
+    q.px0 = px0;
+    q.py0 = py0;
+    q.inv = inv;
+    q.dz = dz;
+    q.du = du;
+    q.dw = dw;
+    q.inv_dz = inv_dz;
+    q.te = te;
+    q.inv_du = inv_du;
+    q.inv_dw = inv_dw;
+    q.step_x = step_x;
+    q.step_y = step_y;
+    q.inf_x = inf_x;
+    q.inf_y = inf_y;
+    q.nudge = nudge;
+    q.t_level_up = t_level_up;
+    q.si = up_x ? one : -one;
+    q.sj = up_y ? one : -one;
+    q.up_xd = up_x ? one : zero;
+    q.up_yd = up_y ? one : zero;
+    q.dtbx = block * step_x;
+    q.dtby = block * step_y;
+    q.t = t;
+    q.bx = bx;
+    q.by = by;
+    q.tbx = ((bx + q.up_xd) * block - px0) * inv_du + inf_x;
+    q.tby = ((by + q.up_yd) * block - py0) * inv_dw + inf_y;
+    q.ci = q.cj = q.ta = q.tx = q.ty = q.t_leave = zero;
+    q.active = live;
+    q.in_cells = live & ~live;
+  }
+
+  const D4 block = splat(kBlock);
+  const D4 stride_d = splat(static_cast<double>(stride)), nb_d = splat(n / kBlock);
+  const D4 last_block = splat(n / kBlock - 1), last_cell = splat(kBlock - 1);
+  // Moves the lanes of `go` from their block into the next one along them, which they enter
+  // at t_exit (the march's nextBlock): a lane whose range ends there met nothing; one that
+  // would enter another tile or look at its level again goes on in the one-by-one march.
+  auto nextBlock = [&](Packet& q, I4 go, D4 t_exit) {
+    q.active &= ~go | (t_exit < q.te);
+    go &= t_exit < q.te;
+    q.t = go ? t_exit : q.t;
+    const I4 along_x = q.tbx <= q.tby;
+    const I4 move_x = go & along_x, move_y = go & ~along_x;
+    q.bx = move_x ? q.bx + q.si : q.bx;
+    q.by = move_y ? q.by + q.sj : q.by;
+    q.tbx = move_x ? q.tbx + q.dtbx : q.tbx;
+    q.tby = move_y ? q.tby + q.dtby : q.tby;
+    const I4 out = (q.bx < zero) | (q.bx > last_block) | (q.by < zero) | (q.by > last_block);
+    const I4 leave = go & (out | ~(t_exit < q.t_level_up));
+    if (any(leave)) {
+      for (int k = 0; k < 4; ++k)
+        if (leave[k]) {
+          left[n_left] = q.base + k;
+          left_t0[n_left] = t_exit[k] + q.nudge[k];
+          ++n_left;
         }
+      q.active &= ~leave;
+    }
+  };
+  // One step of a packet: each lane walking blocks goes into the cells of a block that may
+  // hold the surface (from where the ray comes down to its maximum) or over a block the ray
+  // passes above; each lane in a block's cells looks at its cell, whose crossing ends its
+  // march, and moves on to the next cell or out of the block.
+  auto step = [&](Packet& q) {
+    const I4 walking = q.active & ~q.in_cells;
+    if (any(walking)) {
+      const D4 t_exit = vmin(q.tbx, q.tby);
+      const D4 t_lv = vmin(t_exit, q.te);
+      const J4 bidx = __builtin_convertvector(walking ? q.by * nb_d + q.bx : zero, J4);
+      F4 bmax_f;
+      for (int k = 0; k < 4; ++k) bmax_f[k] = q.bm[bidx[k]];
+      const D4 bmax = __builtin_convertvector(bmax_f, D4);
+      const I4 enter = walking & (oz + t_lv * q.dz <= bmax);
+      if (any(enter)) {
+        const D4 ta_e = vmax(q.t, (bmax - oz) * q.inv_dz);
+        const D4 bi = q.bx * block, bj = q.by * block;
+        // (Truncation is the floor here, as in the march: only a rounding error can make the
+        // coordinate negative.)
+        D4 ci_e = __builtin_convertvector(__builtin_convertvector(q.px0 + ta_e * q.du, J4), D4);
+        D4 cj_e = __builtin_convertvector(__builtin_convertvector(q.py0 + ta_e * q.dw, J4), D4);
+        ci_e = ci_e < bi ? bi : (bi + last_cell < ci_e ? bi + last_cell : ci_e);
+        cj_e = cj_e < bj ? bj : (bj + last_cell < cj_e ? bj + last_cell : cj_e);
+        q.ci = enter ? ci_e : q.ci;
+        q.cj = enter ? cj_e : q.cj;
+        q.ta = enter ? ta_e : q.ta;
+        q.t_leave = enter ? t_lv : q.t_leave;
+        q.tx = enter ? (q.ci + q.up_xd - q.px0) * q.inv_du + q.inf_x : q.tx;
+        q.ty = enter ? (q.cj + q.up_yd - q.py0) * q.inv_dw + q.inf_y : q.ty;
+        q.in_cells |= enter;
       }
-      // On to the next cell; a ray whose range ends in this cell met nothing.
-      active &= tb < te;
-      const I4 along_x = tx <= ty;
-      const I4 move_x = active & along_x, move_y = active & ~along_x;
-      ci = move_x ? ci + si : ci;
-      cj = move_y ? cj + sj : cj;
-      ta = active ? tb : ta;
-      tx = move_x ? tx + step_x : tx;
-      ty = move_y ? ty + step_y : ty;
-      edge_x = move_x ? edge_x - one : edge_x;
-      edge_y = move_y ? edge_y - one : edge_y;
-      // Into another block: where the march would look at the level again, or take the next
-      // tile, it goes on instead.
-      const I4 new_x = edge_x == zero, new_y = edge_y == zero;
-      const I4 new_block = new_x | new_y;
-      edge_x = new_x ? block : edge_x;
-      edge_y = new_y ? block : edge_y;
-      if (any(new_block)) {
-        const I4 out = (ci < zero) | (ci > last) | (cj < zero) | (cj > last);
-        const I4 leave = new_block & (out | ~(tb < t_level_up));
-        if (any(leave)) {
-          for (int k = 0; k < 4; ++k)
-            if (leave[k]) handOff(k, tb[k] + nudge[k]);
-          active &= ~leave;
+      const I4 over = walking & ~enter;
+      if (any(over)) nextBlock(q, over, t_exit);
+    }
+    const I4 cells = q.active & q.in_cells;
+    if (!any(cells)) return;
+    const D4 tb = vmin(vmin(q.tx, q.ty), q.t_leave);
+    const J4 idx = __builtin_convertvector(cells ? q.ci * stride_d + q.cj : zero, J4);
+    F4 v00, v10, v01, v11;
+    for (int k = 0; k < 4; ++k) {
+      const float* c = q.h + idx[k];
+      v00[k] = c[0];
+      v10[k] = c[stride];
+      v01[k] = c[1];
+      v11[k] = c[stride + 1];
+    }
+    const F4 m0 = v00 < v10 ? v10 : v00, m1 = v01 < v11 ? v11 : v01;
+    const D4 cmax = __builtin_convertvector(m0 < m1 ? m1 : m0, D4);
+    const I4 below = cells & (splat(oz) + tb * q.dz <= cmax);
+    I4 hit = below & ~below;
+    if (any(below)) {
+      const D4 a00 = __builtin_convertvector(v00, D4), a10 = __builtin_convertvector(v10, D4),
+               a01 = __builtin_convertvector(v01, D4), a11 = __builtin_convertvector(v11, D4);
+      const D4 ua = q.px0 + q.ta * q.du - q.ci;
+      const D4 wa = q.py0 + q.ta * q.dw - q.cj;
+      const D4 e10 = a10 - a00, e01 = a01 - a00;
+      const D4 kk = a00 - a10 - a01 + a11;
+      const D4 f0 = oz + q.ta * q.dz - (a00 + e10 * ua + e01 * wa + kk * ua * wa);
+      const D4 f1 = q.dz - (e10 + kk * wa) * q.du - (e01 + kk * ua) * q.dw;
+      const D4 f2 = -kk * q.du * q.dw;
+      const D4 root = firstBilinearRoots(f0, f1, f2, vmax(tb - q.ta, zero));
+      const D4 tau = f0 <= zero ? zero : root;
+      hit = below & (tau >= zero);
+      if (any(hit)) {
+        for (int k = 0; k < 4; ++k) {
+          if (!hit[k]) continue;
+          SurfaceHit& sh = hits[q.base + k];
+          sh.t = q.ta[k] + tau[k];
+          sh.dzdx = (e10[k] + kk[k] * (wa[k] + tau[k] * q.dw[k])) * q.inv;
+          sh.dzdy = (e01[k] + kk[k] * (ua[k] + tau[k] * q.du[k])) * q.inv;
         }
+        q.active &= ~hit;
       }
     }
+    const I4 stepping = cells & ~hit & (tb < q.t_leave);
+    const I4 along_x = q.tx <= q.ty;
+    const I4 move_x = stepping & along_x, move_y = stepping & ~along_x;
+    q.ta = stepping ? tb : q.ta;
+    q.ci = move_x ? q.ci + q.si : q.ci;
+    q.cj = move_y ? q.cj + q.sj : q.cj;
+    q.tx = move_x ? q.tx + q.step_x : q.tx;
+    q.ty = move_y ? q.ty + q.step_y : q.ty;
+    const D4 in_i = q.ci - q.bx * block, in_j = q.cj - q.by * block;
+    const I4 inside = (in_i >= zero) & (in_i <= last_cell) & (in_j >= zero) & (in_j <= last_cell);
+    // Out of the block (t_leave is its exit unless the range ends inside it).
+    const I4 out_of_block = cells & ~hit & ~(stepping & inside);
+    if (any(out_of_block)) {
+      q.in_cells &= ~out_of_block;
+      nextBlock(q, out_of_block, q.t_leave);
+    }
+  };
+  for (int i = 0; i < np; ++i) {
+    Packet q = packs[i];
+    while (any(q.active)) step(q);
+  }
   }
   for (int k = full; k < count; ++k) {
     hits[k] = SurfaceHit();
