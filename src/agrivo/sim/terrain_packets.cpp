@@ -53,13 +53,20 @@ static_assert((kBlock & (kBlock - 1)) == 0, "blocks of a power of two cells");
 
 inline D4 splat(double x) { return D4{x, x, x, x}; }
 inline I4 splatI(std::int64_t x) { return I4{x, x, x, x}; }
-inline bool any(I4 m) { return __builtin_ia32_movmskpd256((D4)m) != 0; }
+typedef std::uint64_t U4 __attribute__((vector_size(32)));
+inline int movemask(I4 m) { return __builtin_ia32_movmskpd256((D4)m); }
+inline bool any(I4 m) { return movemask(m) != 0; }
+inline U4 splatU(std::uint64_t x) { return U4{x, x, x, x}; }
+// floor, lane by lane (exact).
+inline D4 floorv(D4 x) { return __builtin_ia32_roundpd256(x, 0x09); }  // _MM_FROUND_FLOOR | _MM_FROUND_NO_EXC
+// floorTexel (terrain.h) lane by lane: the same shift by 2^31, so the same cell.
+inline D4 floorTexelv(D4 g) {
+  const D4 offset = {2147483648.0, 2147483648.0, 2147483648.0, 2147483648.0};
+  return floorv(g + offset) - offset;
+}
 // std::min(a, b) and std::max(a, b), lane by lane (the same operand returned on ties).
 inline D4 vmin(D4 a, D4 b) { return b < a ? b : a; }
 inline D4 vmax(D4 a, D4 b) { return a < b ? b : a; }
-inline std::int64_t clampIndex(std::int64_t i, std::int64_t lo, std::int64_t hi) {
-  return i < lo ? lo : (hi < i ? hi : i);
-}
 inline D4 vabs(D4 a) { return (D4)((I4)a & splatI(0x7FFFFFFFFFFFFFFF)); }
 inline D4 vcopysign(D4 mag, D4 sign) {
   return (D4)(((I4)mag & splatI(0x7FFFFFFFFFFFFFFF)) | ((I4)sign & splatI(static_cast<std::int64_t>(0x8000000000000000ull))));
@@ -121,12 +128,7 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
   const int levels = terrain_.options_.levels;
   const D4 zero = splat(0.0), inf = splat(kInf);
   int n_left = 0;
-  // Where a ray leaves [lo, lo + width) along one axis (+inf if parallel to it): as the march.
-  auto leaveAt = [](double g0, double inv_dg, std::int64_t lo, int width) {
-    if (inv_dg > 0.0) return (static_cast<double>(lo + width) - g0) * inv_dg;
-    if (inv_dg < 0.0) return (static_cast<double>(lo) - g0) * inv_dg;
-    return kInf;
-  };
+
 
   const int full = count - count % 4;
   // Up to 16 packets march together, one step each in turn, so that their memory and
@@ -161,39 +163,33 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
     I4 live = descends & (ts < te);
     if (!any(live)) continue;
     // One level and one tile for all four where they start; otherwise the march takes them.
-    int level = -1;
-    bool together = true;
-    for (int k = 0; k < 4; ++k) {
-      if (!live[k]) continue;
-      const int l = static_cast<int>(levelFor(ts[k] * pa[k]));
-      if (level < 0) level = l;
-      together = together && l == level;
-    }
+    // The level: levelFor(ts * pa) lane by lane, the same operations.
+    const D4 r = ts * pa * inv_texel_[0];
+    const U4 bits = (U4)r;
+    const D4 e = (D4)((bits >> 52) | splatU(0x4330000000000000ull)) - splat(4503599627370496.0 + 1023.0);
+    const D4 m = (D4)((bits & splatU(0x000FFFFFFFFFFFFFull)) | splatU(0x3FF0000000000000ull));
+    const D4 lf = vmin(r > splat(1.0) ? e + (m - 1.0) : zero, splat(max_level_));
+    const int first = __builtin_ctz(static_cast<unsigned>(movemask(live)));
+    const D4 lv = floorv(lf);
+    const int level = static_cast<int>(lv[first]);
     const double inv = inv_texel_[static_cast<std::size_t>(level)];
     const double texel = texel_[static_cast<std::size_t>(level)];
     const double gx0 = o.x() * inv - 0.5, gy0 = o.y() * inv - 0.5;
     const D4 du = dx * inv, dw = dy * inv;
-    std::int64_t gi[4], gj[4], ix = 0, iy = 0;
-    bool first = true;
-    for (int k = 0; together && k < 4; ++k) {
-      if (!live[k]) continue;
-      gi[k] = floorTexel(gx0 + ts[k] * du[k]);
-      gj[k] = floorTexel(gy0 + ts[k] * dw[k]);
-      if (first) {
-        ix = gi[k] >> shift_;
-        iy = gj[k] >> shift_;
-        first = false;
-      }
-      together = (gi[k] >> shift_) == ix && (gj[k] >> shift_) == iy;
-    }
-    if (!together) {
+    // The texel (floorTexel) and tile of each lane's start.
+    D4 gi = floorTexelv(gx0 + ts * du), gj = floorTexelv(gy0 + ts * dw);
+    const double inv_n = 1.0 / n;
+    const D4 tix = floorv(gi * inv_n), tiy = floorv(gj * inv_n);
+    const I4 apart = live & ((lv != splat(lv[first])) | (tix != splat(tix[first])) | (tiy != splat(tiy[first])));
+    if (any(apart)) {
       for (int k = 0; k < 4; ++k)
         if (live[k]) handOff(k, t0v[k]);
       continue;
     }
+    const auto ix = static_cast<std::int64_t>(tix[first]), iy = static_cast<std::int64_t>(tiy[first]);
     const Tile& tile = fetch(level, ix, iy);
-    const std::int64_t ti0 = ix << shift_, tj0 = iy << shift_;
-    const double px0 = gx0 - static_cast<double>(ti0), py0 = gy0 - static_cast<double>(tj0);
+    const double ti0 = tix[first] * n, tj0 = tiy[first] * n;
+    const double px0 = gx0 - ti0, py0 = gy0 - tj0;
     const I4 up_x = dx > zero, up_y = dy > zero;  // -1 where the ray goes towards +x (+y), else 0
     const D4 inv_dx = vabs(dx) > splat(1e-300) ? splat(1.0) / dx : zero;
     const D4 inv_dy = vabs(dy) > splat(1e-300) ? splat(1.0) / dy : zero;
@@ -208,32 +204,33 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
     // Down to the tile's maximum, where the ray passes above it (as the march's locate; one
     // that leaves the tile first goes on in the march from the next tile).
     const double tile_max = static_cast<double>(tile.max_height);
+    const I4 above = live & (oz + ts * dz > splat(tile_max));
+    D4 t = ts;
+    if (any(above)) {
+      // Where each ray leaves the tile (the march's leaveAt, lane by lane).
+      const D4 leave_x = inv_du > zero ? (splat(ti0 + n) - gx0) * inv_du : (inv_du < zero ? (splat(ti0) - gx0) * inv_du : inf);
+      const D4 leave_y = inv_dw > zero ? (splat(tj0 + n) - gy0) * inv_dw : (inv_dw < zero ? (splat(tj0) - gy0) * inv_dw : inf);
+      const D4 t_tile = vmin(leave_x, leave_y);
+      const D4 t_below = (splat(tile_max) - oz) * inv_dz;
+      const I4 passes = above & (t_below >= t_tile);
+      if (any(passes)) {
+        for (int k = 0; k < 4; ++k)
+          if (passes[k]) handOff(k, t_tile[k] + nudge[k]);
+        live &= ~passes;
+      }
+      const I4 down = above & ~passes;
+      t = down ? t_below : t;
+      const D4 lo_i = splat(ti0), hi_i = splat(ti0 + n - 1), lo_j = splat(tj0), hi_j = splat(tj0 + n - 1);
+      const D4 gi_d = floorTexelv(gx0 + t * du), gj_d = floorTexelv(gy0 + t * dw);
+      gi = down ? (gi_d < lo_i ? lo_i : (hi_i < gi_d ? hi_i : gi_d)) : gi;
+      gj = down ? (gj_d < lo_j ? lo_j : (hi_j < gj_d ? hi_j : gj_d)) : gj;
+    }
     // Each lane as the march's state: where it is (t), its block (bx, by) in the tile and where
     // it crosses the next block boundary along x and y (tbx, tby), as doubles (exact integers
     // for the indices: all their arithmetic and tests are native vector operations); once in a
     // block's cells, its cell (ci, cj), where it entered it (ta), where it crosses the next
     // cell boundaries (tx, ty) and where it leaves the block or its range (t_leave).
-    D4 t = ts, bx = zero, by = zero;
-    for (int k = 0; k < 4; ++k) {
-      if (!live[k]) continue;
-      double tk = ts[k];
-      if (oz + tk * dz[k] > tile_max) {
-        const double leave_x = leaveAt(gx0, inv_du[k], ti0, n), leave_y = leaveAt(gy0, inv_dw[k], tj0, n);
-        const double t_tile = leave_y < leave_x ? leave_y : leave_x;  // std::min
-        const double t_below = (tile_max - oz) * inv_dz[k];
-        if (t_below >= t_tile) {
-          handOff(k, t_tile + nudge[k]);
-          live[k] = 0;
-          continue;
-        }
-        tk = t_below;
-        gi[k] = clampIndex(floorTexel(gx0 + tk * du[k]), ti0, ti0 + n - 1);
-        gj[k] = clampIndex(floorTexel(gy0 + tk * dw[k]), tj0, tj0 + n - 1);
-      }
-      t[k] = tk;
-      bx[k] = static_cast<double>(static_cast<int>(gi[k] - ti0) / kBlock);
-      by[k] = static_cast<double>(static_cast<int>(gj[k] - tj0) / kBlock);
-    }
+    const D4 bx = floorv((gi - ti0) * (1.0 / kBlock)), by = floorv((gj - tj0) * (1.0 / kBlock));
     if (!any(live)) continue;
     const D4 one = splat(1.0), block = splat(kBlock);
     Packet& q = packs[np++];
