@@ -14,6 +14,7 @@ namespace {
 
 struct Agreement {
   long rays = 0, hits = 0, differ = 0;
+  std::uint64_t in_packets = 0;  // rays the four-lane march finished itself
 };
 
 // Every sub-sample ray of a frame (2x2, the renderer's order: a pixel's four together), marched
@@ -53,6 +54,8 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws) {
       if (!same) ++a.differ;
     }
   }
+  a.in_packets = packed.packetRays();
+  EXPECT_EQ(each.packetRays(), 0u);
   return a;
 }
 
@@ -75,6 +78,8 @@ TEST(PacketMarch, HitsAreTheOneByOneMarchs) {
   down.height = 240;
   down.cx = 159.5;
   down.cy = 119.5;
+  long rays = 0;
+  std::uint64_t in_packets = 0;
   for (const char* name : {"soil", "sand", "gravel", "sugar_beet_weeds_uneven", "grass"}) {
     auto scene = materialScene(name);
     for (double yaw : {0.0, 2.5}) {
@@ -83,11 +88,20 @@ TEST(PacketMarch, HitsAreTheOneByOneMarchs) {
         const Agreement a =
             compare(*scene, tilted ? mono : down, body * (tilted ? monoMount() : downMount()));
         EXPECT_GT(a.hits, a.rays / 2) << name;
+        // Most rays are finished by the four-lane march; the rest cross a tile's edge or a
+        // level change in the relief (about half of them in the 96 mm of the uneven box seen
+        // by the tilted camera, 2-10 % elsewhere).
+        EXPECT_GT(static_cast<double>(a.in_packets), 0.4 * static_cast<double>(a.rays)) << name;
+        rays += a.rays;
+        in_packets += a.in_packets;
+        std::printf("%-24s %-8s yaw %.1f: %ld rays, %lu finished in packets\n", name, tilted ? "tilted" : "downward",
+                    yaw, a.rays, static_cast<unsigned long>(a.in_packets));
         EXPECT_EQ(a.differ, 0) << name << (tilted ? " tilted" : " downward") << ", yaw " << yaw << ": " << a.differ
                                << " of " << a.rays << " rays differ";
       }
     }
   }
+  EXPECT_GT(static_cast<double>(in_packets), 0.85 * static_cast<double>(rays));
 }
 
 // Frames rendered with the four-lane march are the one-by-one march's.

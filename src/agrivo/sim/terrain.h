@@ -148,6 +148,9 @@ class Terrain {
     /// Whether this CPU runs the four-lane march: on x86-64 with AVX2 (elsewhere every ray is
     /// marched one by one, whatever setPacketMarch says).
     static bool packetMarchAvailable();
+    /// Rays the four-lane march has finished (met the surface or left its range) since this
+    /// sampler was made, without handing them to the one-by-one march (for tests).
+    std::uint64_t packetRays() const { return packet_rays_; }
 
    private:
     /// firstHits one ray at a time (their steps interleaved).
@@ -194,6 +197,7 @@ class Terrain {
     std::vector<double> texel_;      ///< texel size of each level (m)
     double max_level_ = 0.0;         ///< levels - 1
     bool packets_ = true;            ///< see setPacketMarch
+    std::uint64_t packet_rays_ = 0;  ///< see packetRays
   };
 
  private:

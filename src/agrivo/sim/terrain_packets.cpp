@@ -393,6 +393,7 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
     while (any(q.active)) step(q);
   }
   }
+  packet_rays_ += static_cast<std::uint64_t>(full - n_left);
   for (int k = full; k < count; ++k) {
     hits[k] = SurfaceHit();
     left[n_left] = k;
