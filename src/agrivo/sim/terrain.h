@@ -134,12 +134,12 @@ class Terrain {
     /// firstHit for count rays from o (ray k: direction dirs[k], range [t0s[k], t1s[k]),
     /// pixel_angles[k]), their marches interleaved so that their memory and arithmetic
     /// latencies overlap: the same hits as count calls of firstHit.
-    /// Consecutive rays (the sub-samples of one pixel) are marched four at a time, in the
-    /// lanes of vector operations, where they start at one level in one tile: the same cells
-    /// crossed, the same quadratic solved in each (to rounding, about 1e-12 m: a ray enters a
-    /// block's first cell at the cell's boundary there, at the block's maximum in the march).
-    /// A ray is handed to the one-by-one march where it would leave the tile or take a
-    /// coarser level, where its four start apart, and for fewer than four rays.
+    /// Where the CPU can (packetMarchAvailable), consecutive rays (the sub-samples of one
+    /// pixel) are marched four at a time, in the lanes of vector operations, where they start
+    /// at one level in one tile: each lane does the one-by-one march's operations on the same
+    /// values, so the hits are the same. A ray is handed to the one-by-one march where it would
+    /// enter another tile or take a coarser level, where its four start apart, and for the
+    /// last count % 4 rays.
     void firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
                    const double* t1s, const double* pixel_angles, SurfaceHit* hits);
     /// Whether firstHits marches rays four at a time (default true); false: every ray one by

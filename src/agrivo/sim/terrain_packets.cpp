@@ -1,19 +1,17 @@
 // The four-lane ray march of Terrain::Sampler::firstHits (see terrain.h): the sub-samples of
-// one pixel, nearly parallel rays, cross nearly the same cells of the same level and tile, so
-// their set-up, their cell steps and their quadratics are computed in the lanes of one vector
-// operation each (GCC's generic vectors: AVX or SSE2 pairs on x86-64, NEON pairs on arm64).
+// one pixel, nearly parallel rays, cross nearly the same blocks and cells of the same level and
+// tile, so their set-up, their steps and their quadratics are computed in the lanes of one
+// vector operation each (4-vectors of doubles: AVX2, on x86-64 CPUs that have it).
 //
-// Each lane does the one-by-one march's operations in the same order (so the same roots from
-// the same coefficients), with three differences that change no cell crossed:
-//  - it looks at every cell along the ray in its tile from where the ray descends to the
-//    tile's maximum, instead of skipping the 8x8 blocks the ray passes above (a cell the ray
-//    passes above has no crossing either way); the coefficients of a block's first cell are
-//    then taken at the cell's boundary rather than at the block's maximum, a rounding-level
-//    difference;
-//  - a ray that would leave its tile, or take a coarser level where it enters a block (as the
-//    march does: levelFor at the block's entry), is handed to the one-by-one march there, at
-//    the same parameter the march goes on from (the entry plus its nudge);
-//  - so is every ray of four that start at different levels or in different tiles.
+// Each lane does the one-by-one march's operations in the same order, on the same values: the
+// same level, tile, descent to the tile's maximum, walk over the 8x8 blocks the ray passes
+// above, cells crossed and roots, so the same hits to the bit. Where the march would look for
+// its place again (locate), the lane is handed to it, at the parameter the march goes on from:
+//  - a ray that would enter another tile, or take a coarser level where it enters a block (as
+//    the march does: levelFor at the block's entry), at that entry plus the march's nudge;
+//  - a ray that passes above its first tile, where it leaves it (plus the nudge);
+//  - every ray of four that start at different levels or in different tiles, from its start.
+// The lanes of a packet take their steps together until the last of them is done.
 
 #include <cmath>
 #include <cstdint>
