@@ -126,147 +126,7 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
   const int levels = terrain_.options_.levels;
   const D4 zero = splat(0.0), inf = splat(kInf);
   int n_left = 0;
-
-
   const int full = count - count % 4;
-  // Up to 16 packets march together, one step each in turn, so that their memory and
-  // arithmetic latencies overlap (as the one-by-one march's rays do).
-  constexpr int kPackets = 16;
-  Packet packs[kPackets];
-  for (int first_ray = 0; first_ray < full; first_ray += 4 * kPackets) {
-  int np = 0;
-  const int end_ray = full < first_ray + 4 * kPackets ? full : first_ray + 4 * kPackets;
-  for (int base = first_ray; base < end_ray; base += 4) {
-    D4 dx, dy, dz, t0v, t1v, pa;
-    for (int k = 0; k < 4; ++k) {
-      const Eigen::Vector3d& d = dirs[base + k];
-      dx[k] = d.x();
-      dy[k] = d.y();
-      dz[k] = d.z();
-      t0v[k] = t0s[base + k];
-      t1v[k] = t1s[base + k];
-      pa[k] = pixel_angles[base + k];
-      hits[base + k] = SurfaceHit();
-    }
-    auto handOff = [&](int k, double t0) {
-      left[n_left] = base + k;
-      left_t0[n_left] = t0;
-      ++n_left;
-    };
-    // A ray that does not descend, or whose range misses the relief, meets nothing.
-    const I4 descends = dz < zero;
-    const D4 inv_dz = splat(1.0) / dz;
-    const D4 ts = vmax(t0v, (splat(max_h) - oz) * inv_dz);
-    const D4 te = vmin(t1v, (splat(min_h) - oz) * inv_dz);
-    I4 live = descends & (ts < te);
-    if (!any(live)) continue;
-    // One level and one tile for all four where they start; otherwise the march takes them.
-    // The level: levelFor(ts * pa) lane by lane, the same operations.
-    const D4 r = ts * pa * inv_texel_[0];
-    const U4 bits = (U4)r;
-    const D4 e = (D4)((bits >> 52) | splatU(0x4330000000000000ull)) - splat(4503599627370496.0 + 1023.0);
-    const D4 m = (D4)((bits & splatU(0x000FFFFFFFFFFFFFull)) | splatU(0x3FF0000000000000ull));
-    const D4 lf = vmin(r > splat(1.0) ? e + (m - 1.0) : zero, splat(max_level_));
-    const int first = __builtin_ctz(static_cast<unsigned>(movemask(live)));
-    const D4 lv = floorv(lf);
-    const int level = static_cast<int>(lv[first]);
-    const double inv = inv_texel_[static_cast<std::size_t>(level)];
-    const double texel = texel_[static_cast<std::size_t>(level)];
-    const double gx0 = o.x() * inv - 0.5, gy0 = o.y() * inv - 0.5;
-    const D4 du = dx * inv, dw = dy * inv;
-    // The texel (floorTexel) and tile of each lane's start.
-    D4 gi = floorTexelv(gx0 + ts * du), gj = floorTexelv(gy0 + ts * dw);
-    const double inv_n = 1.0 / n;
-    const D4 tix = floorv(gi * inv_n), tiy = floorv(gj * inv_n);
-    const I4 apart = live & ((lv != splat(lv[first])) | (tix != splat(tix[first])) | (tiy != splat(tiy[first])));
-    if (any(apart)) {
-      for (int k = 0; k < 4; ++k)
-        if (live[k]) handOff(k, t0v[k]);
-      continue;
-    }
-    const auto ix = static_cast<std::int64_t>(tix[first]), iy = static_cast<std::int64_t>(tiy[first]);
-    const Tile& tile = fetch(level, ix, iy);
-    const double ti0 = tix[first] * n, tj0 = tiy[first] * n;
-    const double px0 = gx0 - ti0, py0 = gy0 - tj0;
-    const I4 up_x = dx > zero, up_y = dy > zero;  // -1 where the ray goes towards +x (+y), else 0
-    const D4 inv_dx = vabs(dx) > splat(1e-300) ? splat(1.0) / dx : zero;
-    const D4 inv_dy = vabs(dy) > splat(1e-300) ? splat(1.0) / dy : zero;
-    const D4 inv_du = inv_dx * texel, inv_dw = inv_dy * texel;
-    const D4 step_x = inv_du != zero ? vabs(inv_du) : inf;
-    const D4 step_y = inv_dw != zero ? vabs(inv_dw) : inf;
-    const D4 inf_x = inv_dx != zero ? zero : inf, inf_y = inv_dy != zero ? zero : inf;
-    const D4 nudge = splat(1e-4) * vmin(step_x, step_y);
-    // From here on the footprint may ask for a coarser level (as the march's t_level_up).
-    const D4 t_level_up =
-        level + 1 < levels ? (pa > zero ? splat(texel_[static_cast<std::size_t>(level + 1)]) / pa : inf) : inf;
-    // Down to the tile's maximum, where the ray passes above it (as the march's locate; one
-    // that leaves the tile first goes on in the march from the next tile).
-    const double tile_max = static_cast<double>(tile.max_height);
-    const I4 above = live & (oz + ts * dz > splat(tile_max));
-    D4 t = ts;
-    if (any(above)) {
-      // Where each ray leaves the tile (the march's leaveAt, lane by lane).
-      const D4 leave_x = inv_du > zero ? (splat(ti0 + n) - gx0) * inv_du : (inv_du < zero ? (splat(ti0) - gx0) * inv_du : inf);
-      const D4 leave_y = inv_dw > zero ? (splat(tj0 + n) - gy0) * inv_dw : (inv_dw < zero ? (splat(tj0) - gy0) * inv_dw : inf);
-      const D4 t_tile = vmin(leave_x, leave_y);
-      const D4 t_below = (splat(tile_max) - oz) * inv_dz;
-      const I4 passes = above & (t_below >= t_tile);
-      if (any(passes)) {
-        for (int k = 0; k < 4; ++k)
-          if (passes[k]) handOff(k, t_tile[k] + nudge[k]);
-        live &= ~passes;
-      }
-      const I4 down = above & ~passes;
-      t = down ? t_below : t;
-      const D4 lo_i = splat(ti0), hi_i = splat(ti0 + n - 1), lo_j = splat(tj0), hi_j = splat(tj0 + n - 1);
-      const D4 gi_d = floorTexelv(gx0 + t * du), gj_d = floorTexelv(gy0 + t * dw);
-      gi = down ? (gi_d < lo_i ? lo_i : (hi_i < gi_d ? hi_i : gi_d)) : gi;
-      gj = down ? (gj_d < lo_j ? lo_j : (hi_j < gj_d ? hi_j : gj_d)) : gj;
-    }
-    // Each lane as the march's state: where it is (t), its block (bx, by) in the tile and where
-    // it crosses the next block boundary along x and y (tbx, tby), as doubles (exact integers
-    // for the indices: all their arithmetic and tests are native vector operations); once in a
-    // block's cells, its cell (ci, cj), where it entered it (ta), where it crosses the next
-    // cell boundaries (tx, ty) and where it leaves the block or its range (t_leave).
-    const D4 bx = floorv((gi - ti0) * (1.0 / kBlock)), by = floorv((gj - tj0) * (1.0 / kBlock));
-    if (!any(live)) continue;
-    const D4 one = splat(1.0), block = splat(kBlock);
-    Packet& q = packs[np++];
-    q.base = base;
-    q.h = tile.height.data();
-    q.bm = tile.block_max.data();
-    q.px0 = px0;
-    q.py0 = py0;
-    q.inv = inv;
-    q.dz = dz;
-    q.du = du;
-    q.dw = dw;
-    q.inv_dz = inv_dz;
-    q.te = te;
-    q.inv_du = inv_du;
-    q.inv_dw = inv_dw;
-    q.step_x = step_x;
-    q.step_y = step_y;
-    q.inf_x = inf_x;
-    q.inf_y = inf_y;
-    q.nudge = nudge;
-    q.t_level_up = t_level_up;
-    q.si = up_x ? one : -one;
-    q.sj = up_y ? one : -one;
-    q.up_xd = up_x ? one : zero;
-    q.up_yd = up_y ? one : zero;
-    q.dtbx = block * step_x;
-    q.dtby = block * step_y;
-    q.t = t;
-    q.bx = bx;
-    q.by = by;
-    q.tbx = ((bx + q.up_xd) * block - px0) * inv_du + inf_x;
-    q.tby = ((by + q.up_yd) * block - py0) * inv_dw + inf_y;
-    q.ci = q.cj = q.ta = q.tx = q.ty = q.t_leave = zero;
-    q.active = live;
-    q.in_cells = live & ~live;
-  }
-
   const D4 block = splat(kBlock);
   const D4 stride_d = splat(static_cast<double>(stride)), nb_d = splat(n / kBlock);
   const D4 last_block = splat(n / kBlock - 1), last_cell = splat(kBlock - 1);
@@ -386,11 +246,138 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
       nextBlock(q, out_of_block, q.t_leave);
     }
   };
-  for (int i = 0; i < np; ++i) {
-    Packet q = packs[i];
+  for (int base = 0; base < full; base += 4) {
+    D4 dx, dy, dz, t0v, t1v, pa;
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d& d = dirs[base + k];
+      dx[k] = d.x();
+      dy[k] = d.y();
+      dz[k] = d.z();
+      t0v[k] = t0s[base + k];
+      t1v[k] = t1s[base + k];
+      pa[k] = pixel_angles[base + k];
+      hits[base + k] = SurfaceHit();
+    }
+    auto handOff = [&](int k, double t0) {
+      left[n_left] = base + k;
+      left_t0[n_left] = t0;
+      ++n_left;
+    };
+    // A ray that does not descend, or whose range misses the relief, meets nothing.
+    const I4 descends = dz < zero;
+    const D4 inv_dz = splat(1.0) / dz;
+    const D4 ts = vmax(t0v, (splat(max_h) - oz) * inv_dz);
+    const D4 te = vmin(t1v, (splat(min_h) - oz) * inv_dz);
+    I4 live = descends & (ts < te);
+    if (!any(live)) continue;
+    // One level and one tile for all four where they start; otherwise the march takes them.
+    // The level: levelFor(ts * pa) lane by lane, the same operations.
+    const D4 r = ts * pa * inv_texel_[0];
+    const U4 bits = (U4)r;
+    const D4 e = (D4)((bits >> 52) | splatU(0x4330000000000000ull)) - splat(4503599627370496.0 + 1023.0);
+    const D4 m = (D4)((bits & splatU(0x000FFFFFFFFFFFFFull)) | splatU(0x3FF0000000000000ull));
+    const D4 lf = vmin(r > splat(1.0) ? e + (m - 1.0) : zero, splat(max_level_));
+    const int first = __builtin_ctz(static_cast<unsigned>(movemask(live)));
+    const D4 lv = floorv(lf);
+    const int level = static_cast<int>(lv[first]);
+    const double inv = inv_texel_[static_cast<std::size_t>(level)];
+    const double texel = texel_[static_cast<std::size_t>(level)];
+    const double gx0 = o.x() * inv - 0.5, gy0 = o.y() * inv - 0.5;
+    const D4 du = dx * inv, dw = dy * inv;
+    // The texel (floorTexel) and tile of each lane's start.
+    D4 gi = floorTexelv(gx0 + ts * du), gj = floorTexelv(gy0 + ts * dw);
+    const double inv_n = 1.0 / n;
+    const D4 tix = floorv(gi * inv_n), tiy = floorv(gj * inv_n);
+    const I4 apart = live & ((lv != splat(lv[first])) | (tix != splat(tix[first])) | (tiy != splat(tiy[first])));
+    if (any(apart)) {
+      for (int k = 0; k < 4; ++k)
+        if (live[k]) handOff(k, t0v[k]);
+      continue;
+    }
+    const auto ix = static_cast<std::int64_t>(tix[first]), iy = static_cast<std::int64_t>(tiy[first]);
+    const Tile& tile = fetch(level, ix, iy);
+    const double ti0 = tix[first] * n, tj0 = tiy[first] * n;
+    const double px0 = gx0 - ti0, py0 = gy0 - tj0;
+    const I4 up_x = dx > zero, up_y = dy > zero;  // -1 where the ray goes towards +x (+y), else 0
+    const D4 inv_dx = vabs(dx) > splat(1e-300) ? splat(1.0) / dx : zero;
+    const D4 inv_dy = vabs(dy) > splat(1e-300) ? splat(1.0) / dy : zero;
+    const D4 inv_du = inv_dx * texel, inv_dw = inv_dy * texel;
+    const D4 step_x = inv_du != zero ? vabs(inv_du) : inf;
+    const D4 step_y = inv_dw != zero ? vabs(inv_dw) : inf;
+    const D4 inf_x = inv_dx != zero ? zero : inf, inf_y = inv_dy != zero ? zero : inf;
+    const D4 nudge = splat(1e-4) * vmin(step_x, step_y);
+    // From here on the footprint may ask for a coarser level (as the march's t_level_up).
+    const D4 t_level_up =
+        level + 1 < levels ? (pa > zero ? splat(texel_[static_cast<std::size_t>(level + 1)]) / pa : inf) : inf;
+    // Down to the tile's maximum, where the ray passes above it (as the march's locate; one
+    // that leaves the tile first goes on in the march from the next tile).
+    const double tile_max = static_cast<double>(tile.max_height);
+    const I4 above = live & (oz + ts * dz > splat(tile_max));
+    D4 t = ts;
+    if (any(above)) {
+      // Where each ray leaves the tile (the march's leaveAt, lane by lane).
+      const D4 leave_x = inv_du > zero ? (splat(ti0 + n) - gx0) * inv_du : (inv_du < zero ? (splat(ti0) - gx0) * inv_du : inf);
+      const D4 leave_y = inv_dw > zero ? (splat(tj0 + n) - gy0) * inv_dw : (inv_dw < zero ? (splat(tj0) - gy0) * inv_dw : inf);
+      const D4 t_tile = vmin(leave_x, leave_y);
+      const D4 t_below = (splat(tile_max) - oz) * inv_dz;
+      const I4 passes = above & (t_below >= t_tile);
+      if (any(passes)) {
+        for (int k = 0; k < 4; ++k)
+          if (passes[k]) handOff(k, t_tile[k] + nudge[k]);
+        live &= ~passes;
+      }
+      const I4 down = above & ~passes;
+      t = down ? t_below : t;
+      const D4 lo_i = splat(ti0), hi_i = splat(ti0 + n - 1), lo_j = splat(tj0), hi_j = splat(tj0 + n - 1);
+      const D4 gi_d = floorTexelv(gx0 + t * du), gj_d = floorTexelv(gy0 + t * dw);
+      gi = down ? (gi_d < lo_i ? lo_i : (hi_i < gi_d ? hi_i : gi_d)) : gi;
+      gj = down ? (gj_d < lo_j ? lo_j : (hi_j < gj_d ? hi_j : gj_d)) : gj;
+    }
+    // Each lane as the march's state: where it is (t), its block (bx, by) in the tile and where
+    // it crosses the next block boundary along x and y (tbx, tby), as doubles (exact integers
+    // for the indices: all their arithmetic and tests are native vector operations); once in a
+    // block's cells, its cell (ci, cj), where it entered it (ta), where it crosses the next
+    // cell boundaries (tx, ty) and where it leaves the block or its range (t_leave).
+    const D4 bx = floorv((gi - ti0) * (1.0 / kBlock)), by = floorv((gj - tj0) * (1.0 / kBlock));
+    if (!any(live)) continue;
+    const D4 one = splat(1.0);
+    Packet q;
+    q.base = base;
+    q.h = tile.height.data();
+    q.bm = tile.block_max.data();
+    q.px0 = px0;
+    q.py0 = py0;
+    q.inv = inv;
+    q.dz = dz;
+    q.du = du;
+    q.dw = dw;
+    q.inv_dz = inv_dz;
+    q.te = te;
+    q.inv_du = inv_du;
+    q.inv_dw = inv_dw;
+    q.step_x = step_x;
+    q.step_y = step_y;
+    q.inf_x = inf_x;
+    q.inf_y = inf_y;
+    q.nudge = nudge;
+    q.t_level_up = t_level_up;
+    q.si = up_x ? one : -one;
+    q.sj = up_y ? one : -one;
+    q.up_xd = up_x ? one : zero;
+    q.up_yd = up_y ? one : zero;
+    q.dtbx = block * step_x;
+    q.dtby = block * step_y;
+    q.t = t;
+    q.bx = bx;
+    q.by = by;
+    q.tbx = ((bx + q.up_xd) * block - px0) * inv_du + inf_x;
+    q.tby = ((by + q.up_yd) * block - py0) * inv_dw + inf_y;
+    q.ci = q.cj = q.ta = q.tx = q.ty = q.t_leave = zero;
+    q.active = live;
+    q.in_cells = live & ~live;
     while (any(q.active)) step(q);
   }
-  }
+
   packet_rays_ += static_cast<std::uint64_t>(full - n_left);
   for (int k = full; k < count; ++k) {
     hits[k] = SurfaceHit();
