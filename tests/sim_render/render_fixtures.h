@@ -1,11 +1,13 @@
 #pragma once
 // Rigs and scenes shared by the renderer tests: the two seeds' cameras over analytic ground.
 #include <memory>
+#include <string>
 
 #include "agrivo/camera/camera.h"
 #include "agrivo/camera/ground_plane.h"
 #include "agrivo/geometry/angles.h"
 #include "agrivo/sim/analytic_material.h"
+#include "agrivo/sim/material_library.h"
 #include "agrivo/sim/renderer.h"
 
 namespace agrivo::sim::test {
@@ -39,6 +41,13 @@ inline std::shared_ptr<Scene> analyticScene(std::uint64_t seed, double relief_m 
   }
   auto scene = std::make_shared<Scene>();
   scene->ground = std::make_shared<Terrain>(std::make_shared<AnalyticMaterial>(p));
+  return scene;
+}
+
+/// A scene of one named material (material_library.h) with seed 1.
+inline std::shared_ptr<Scene> materialScene(const std::string& name) {
+  auto scene = std::make_shared<Scene>();
+  scene->ground = std::make_shared<Terrain>(makeMaterial(name, 1));
   return scene;
 }
 

@@ -72,12 +72,6 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws, const
   return a;
 }
 
-std::shared_ptr<Scene> materialScene(const std::string& name) {
-  auto scene = std::make_shared<Scene>();
-  scene->ground = std::make_shared<Terrain>(makeMaterial(name, 1));
-  return scene;
-}
-
 }  // namespace
 
 // Under the downward rig, the raster finds nearly every sub-sample's cell, and its hits are

@@ -59,12 +59,6 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws) {
   return a;
 }
 
-std::shared_ptr<Scene> materialScene(const std::string& name) {
-  auto scene = std::make_shared<Scene>();
-  scene->ground = std::make_shared<Terrain>(makeMaterial(name, 1));
-  return scene;
-}
-
 }  // namespace
 
 // The same crossings, ray for ray, under both seeds' rigs, over relief of several kinds and at
