@@ -98,7 +98,7 @@ TEST(PacketMarch, HitsAreTheOneByOneMarchs) {
   EXPECT_GT(static_cast<double>(in_packets), 0.85 * static_cast<double>(rays));
 }
 
-// Frames rendered with the four-lane march are the one-by-one march's.
+// Frames rendered with the four-lane march are the one-by-one march's, pixel for pixel.
 TEST(PacketMarch, FramesAreTheOneByOneMarchs) {
   if (!Terrain::Sampler::packetMarchAvailable()) GTEST_SKIP() << "no AVX2 here: every ray is marched one by one";
   auto scene = materialScene("soil");
@@ -108,9 +108,8 @@ TEST(PacketMarch, FramesAreTheOneByOneMarchs) {
   const SE3d pose = SE3d::fromYaw(0.3, {0.4, -0.2, 0.0});
   const cv::Mat a = Renderer(scene, cam, monoMount(), on).renderRadiance(pose, 0);
   const cv::Mat b = Renderer(scene, cam, monoMount(), off).renderRadiance(pose, 0);
-  cv::Mat diff;
-  cv::absdiff(a, b, diff);
-  EXPECT_LE(cv::countNonZero(diff > 1e-6), 3);
+  // The same hits to the bit, so the same pixels to the bit.
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
 }
 
 }  // namespace agrivo::sim::test

@@ -130,6 +130,12 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
   const D4 block = splat(kBlock);
   const D4 stride_d = splat(static_cast<double>(stride)), nb_d = splat(n / kBlock);
   const D4 last_block = splat(n / kBlock - 1), last_cell = splat(kBlock - 1);
+  // Hands ray `ray` to the one-by-one march, from t0 on.
+  auto handOff = [&](int ray, double t0) {
+    left[n_left] = ray;
+    left_t0[n_left] = t0;
+    ++n_left;
+  };
   // Moves the lanes of `go` from their block into the next one along them, which they enter
   // at t_exit (the march's nextBlock): a lane whose range ends there met nothing; one that
   // would enter another tile or look at its level again goes on in the one-by-one march.
@@ -147,11 +153,7 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
     const I4 leave = go & (out | ~(t_exit < q.t_level_up));
     if (any(leave)) {
       for (int k = 0; k < 4; ++k)
-        if (leave[k]) {
-          left[n_left] = q.base + k;
-          left_t0[n_left] = t_exit[k] + q.nudge[k];
-          ++n_left;
-        }
+        if (leave[k]) handOff(q.base + k, t_exit[k] + q.nudge[k]);
       q.active &= ~leave;
     }
   };
@@ -258,11 +260,6 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
       pa[k] = pixel_angles[base + k];
       hits[base + k] = SurfaceHit();
     }
-    auto handOff = [&](int k, double t0) {
-      left[n_left] = base + k;
-      left_t0[n_left] = t0;
-      ++n_left;
-    };
     // A ray that does not descend, or whose range misses the relief, meets nothing.
     const I4 descends = dz < zero;
     const D4 inv_dz = splat(1.0) / dz;
@@ -291,7 +288,7 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
     const I4 apart = live & ((lv != splat(lv[first])) | (tix != splat(tix[first])) | (tiy != splat(tiy[first])));
     if (any(apart)) {
       for (int k = 0; k < 4; ++k)
-        if (live[k]) handOff(k, t0v[k]);
+        if (live[k]) handOff(base + k, t0v[k]);
       continue;
     }
     const auto ix = static_cast<std::int64_t>(tix[first]), iy = static_cast<std::int64_t>(tiy[first]);
@@ -323,7 +320,7 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
       const I4 passes = above & (t_below >= t_tile);
       if (any(passes)) {
         for (int k = 0; k < 4; ++k)
-          if (passes[k]) handOff(k, t_tile[k] + nudge[k]);
+          if (passes[k]) handOff(base + k, t_tile[k] + nudge[k]);
         live &= ~passes;
       }
       const I4 down = above & ~passes;
@@ -381,9 +378,7 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
   packet_rays_ += static_cast<std::uint64_t>(full - n_left);
   for (int k = full; k < count; ++k) {
     hits[k] = SurfaceHit();
-    left[n_left] = k;
-    left_t0[n_left] = t0s[k];
-    ++n_left;
+    handOff(k, t0s[k]);
   }
   return n_left;
 }
