@@ -427,6 +427,7 @@ struct GroundArgs {
   // drive method
   std::string drive;
   double distance = 0.0;
+  bool distance_given = false;  // --distance was on the command line (0 is a bad value, not a missing one)
   double distance_std = 0.005;
   std::string preset = "default";
   bool no_yaw = false;
@@ -584,7 +585,7 @@ void runGroundStereo(const GroundArgs& a, const CameraCalibration& c0, Context& 
 
 void runGroundDrive(const GroundArgs& a, const CameraCalibration& cam, Context& ctx) {
   if (!cam.has_T_BS) throw Error(a.camera + ": the drive method refines a nominal T_BS; the file has none");
-  if (a.distance == 0.0) throw CLI::RequiredError("--distance (the known distance driven, m)");
+  if (!a.distance_given) throw CLI::RequiredError("--distance (the known distance driven, m)");
   if (!(a.distance > 0.0) || !std::isfinite(a.distance))
     throw CLI::ValidationError("--distance", fmt::format("the distance driven must be a positive number of metres, got {}",
                                                          a.distance));
@@ -831,7 +832,8 @@ void addCalibrateCommand(CLI::App& app, Context& ctx) {
   gr->add_option("--left", ga->left, "stereo method: left image of flat ground");
   gr->add_option("--right", ga->right, "stereo method: right image of flat ground");
   gr->add_option("--drive", ga->drive, "drive method: the recorded sequence (ASL folder, image folder or video)");
-  gr->add_option("--distance", ga->distance, "drive method: the known distance driven straight ahead (m)");
+  gr->add_option("--distance", ga->distance, "drive method: the known distance driven straight ahead (m)")
+      ->each([ga](const std::string&) { ga->distance_given = true; });
   gr->add_option("--distance-std", ga->distance_std, "drive method: tolerance of that distance, 1 sigma (m)")
       ->capture_default_str();
   gr->add_option("--preset", ga->preset, "drive method: mono odometer preset")

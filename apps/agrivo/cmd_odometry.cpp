@@ -23,6 +23,7 @@
 #include "agrivo/eval/evaluate.h"
 #include "agrivo/geometry/angles.h"
 #include "agrivo/io/calibration_io.h"
+#include "agrivo/io/files.h"
 #include "agrivo/io/mono_ground_config.h"
 #include "agrivo/io/sequence.h"
 #include "agrivo/io/stereo_down_config.h"
@@ -236,7 +237,7 @@ int run(const OdometryArgs& a) {
   std::ofstream log;
   if (!a.log.empty()) {
     log.open(a.log);
-    if (!log) throw IoError(a.log, 0, "cannot open file for writing");
+    if (!log) throw cannotWrite(a.log);
     writeLogHeader(log);
   }
 

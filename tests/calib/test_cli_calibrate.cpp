@@ -84,6 +84,7 @@ TEST(CalibrateCli, BadDistancesAndPosesAreUsageErrorsNamingTheValue) {
   const std::string drive = ground + " --drive " + q(dir / "no_drive");
   for (const std::pair<std::string, std::string>& c : std::vector<std::pair<std::string, std::string>>{
            {drive + " --distance -1", "--distance: the distance driven must be a positive number of metres, got -1"},
+           {drive + " --distance 0", "--distance: the distance driven must be a positive number of metres, got 0"},
            {drive + " --distance nan", "got nan"},
            {drive + " --distance 0.5 --distance-std -0.01", "--distance-std: the tolerance must be >= 0 m"},
            {ground + " --images " + data("left*.jpg") + " --board-pose nan,0,0", "'nan' is not a finite number"},

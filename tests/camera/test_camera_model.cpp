@@ -214,6 +214,16 @@ TEST(CameraModel, ValidityChecks) {
   c.fx = INFINITY;
   expectInvalid(c, "focal");
   c = opencvLeftCamera();
+  c.fx = 1e300;  // finite, but no lens's
+  expectInvalid(c, "exceed 10000 x the image's larger side");
+  c.fx = 1e4 * 640;  // the largest taken: 0.0057 deg across 640 px
+  EXPECT_TRUE(c.isValid(&why)) << why;
+  c = opencvLeftCamera();
+  c.cx = -1e9;
+  expectInvalid(c, "more than 10 image sizes from the image's centre");
+  c.cx = 0.5 * c.width + 10.0 * c.width;
+  EXPECT_TRUE(c.isValid(&why)) << why;
+  c = opencvLeftCamera();
   c.width = 0;
   expectInvalid(c, "size");
   c = opencvLeftCamera();

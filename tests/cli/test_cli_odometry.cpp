@@ -144,6 +144,20 @@ TEST(CliOdometry, UsageErrors) {
   EXPECT_NE(no_out.err.find("-o"), std::string::npos) << no_out.err;
 }
 
+// A log that cannot be written is named with the reason, before any frame is processed.
+TEST(CliOdometry, ALogThatCannotBeWrittenSaysWhy) {
+  const auto out = scratchDir("cli_odometry_bad_log");
+  const CliResult missing = runCli("odometry " + q(tapeSequence()) + " -o " + q(out / "x.tum") + " --log " +
+                                   q(out / "no_such_folder" / "log.csv"));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find((out / "no_such_folder").string() + ": no such folder"), std::string::npos)
+      << missing.err;
+  const CliResult folder = runCli("odometry " + q(tapeSequence()) + " -o " + q(out / "y.tum") + " --log " + q(out));
+  EXPECT_EQ(folder.exit_code, 1);
+  EXPECT_NE(folder.err.find("cannot open file for writing: it is a folder"), std::string::npos) << folder.err;
+  EXPECT_EQ(folder.err.find("frames 14"), std::string::npos) << "frames were processed: " << folder.err;
+}
+
 TEST(CliOdometry, StereoPipelineOnAMonoSequenceIsAClearError) {
   const auto out = scratchDir("cli_odometry_wrong_pipeline");
   const CliResult r = runCli("odometry " + q(tapeSequence()) + " --pipeline stereo-down -o " +

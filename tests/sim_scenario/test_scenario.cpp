@@ -237,6 +237,29 @@ TEST(Catalogue, NamesTimesAndSizesThatCannotBeWrittenAreRefused) {
   EXPECT_EQ(refusal(huge), "");
 }
 
+// A calibration error is a small offset of a real calibration: a typo such as 1e9 degrees is
+// refused, naming the field; the largest sensible offsets are taken.
+TEST(Catalogue, CalibrationErrorsBeyondAnyRealOneAreRefused) {
+  const Scenario good = namedScenario("mono-straight-tape-0.15m");
+  struct Case {
+    double CalibrationError::*field;
+    double bad, ok;
+    const char* message;
+  };
+  for (const Case& c : std::vector<Case>{{&CalibrationError::roll_rad, deg2rad(1e9), deg2rad(-180.0), "roll_deg"},
+                                         {&CalibrationError::pitch_rad, deg2rad(181.0), deg2rad(90.0), "pitch_deg"},
+                                         {&CalibrationError::yaw_rad, std::nan(""), deg2rad(180.0), "yaw_deg"},
+                                         {&CalibrationError::height_m, 11.0, -10.0, "height_m"},
+                                         {&CalibrationError::cx_px, 1e300, 1000.0, "cx_px"},
+                                         {&CalibrationError::cy_px, -1001.0, -1000.0, "cy_px"}}) {
+    Scenario s = good;
+    s.calibration_error.*c.field = c.bad;
+    EXPECT_NE(refusal(s).find(c.message), std::string::npos) << c.message << ": " << refusal(s);
+    s.calibration_error.*c.field = c.ok;
+    EXPECT_EQ(refusal(s), "") << c.message;
+  }
+}
+
 // The uneven box is checked whatever the material, so that a mistyped box is not silently
 // ignored until the material is changed to an uneven one.
 TEST(Catalogue, AnUnevenBoxIsCheckedWhateverTheMaterial) {

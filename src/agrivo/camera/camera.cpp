@@ -145,8 +145,15 @@ bool Camera::isValid(std::string* why) const {
     os << "image size " << width << "x" << height << " is not positive";
   } else if (!std::isfinite(fx) || !std::isfinite(fy) || fx <= 0.0 || fy <= 0.0) {
     os << "focal lengths fx=" << fx << ", fy=" << fy << " must be finite and positive";
+  } else if (const double side = std::max(width, height); fx > kMaxFocalPerSide * side || fy > kMaxFocalPerSide * side) {
+    os << "focal lengths fx=" << fx << ", fy=" << fy << " exceed " << kMaxFocalPerSide
+       << " x the image's larger side (a field of view under 0.006 deg: not a camera's)";
   } else if (!std::isfinite(cx) || !std::isfinite(cy)) {
     os << "principal point cx=" << cx << ", cy=" << cy << " must be finite";
+  } else if (std::fabs(cx - 0.5 * width) > kMaxPrincipalOffset * width ||
+             std::fabs(cy - 0.5 * height) > kMaxPrincipalOffset * height) {
+    os << "principal point cx=" << cx << ", cy=" << cy << " lies more than " << kMaxPrincipalOffset
+       << " image sizes from the image's centre";
   } else if (model == DistortionModel::kRadTan && distortion.size() != 4 &&
              distortion.size() != 5) {
     os << "radtan needs 4 or 5 distortion coefficients (k1 k2 p1 p2 [k3]), got "

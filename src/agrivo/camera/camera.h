@@ -53,8 +53,13 @@ struct Camera {
   static Camera pinhole(int width, int height, const Eigen::Matrix3d& K);
 
   /// True when the parameters describe a usable camera; otherwise *why says what is wrong
-  /// (non-finite or non-positive focal length, wrong number of coefficients, ...).
+  /// (non-finite or non-positive focal length, wrong number of coefficients, ...). Values no
+  /// lens has are refused too, as the typos they are: focal lengths above kMaxFocalPerSide x
+  /// the image's larger side, a principal point more than kMaxPrincipalOffset image sizes
+  /// from the image's centre.
   bool isValid(std::string* why = nullptr) const;
+  static constexpr double kMaxFocalPerSide = 1e4;   ///< a field of view of 0.0057 deg (-)
+  static constexpr double kMaxPrincipalOffset = 10;  ///< image sizes (-)
 
   /// Pinhole matrix K = [fx 0 cx; 0 fy cy; 0 0 1].
   Eigen::Matrix3d K() const;

@@ -11,6 +11,7 @@
 
 #include "agrivo/core/error.h"
 #include "agrivo/geometry/angles.h"
+#include "agrivo/io/files.h"
 
 namespace agrivo {
 namespace fs = std::filesystem;
@@ -321,7 +322,7 @@ void checkWritable(const CameraCalibration& calib) {
 
 void writeText(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw IoError(path.string(), 0, "cannot open file for writing");
+  if (!out) throw cannotWrite(path);
   out << text;
   out.close();
   if (!out) throw IoError(path.string(), 0, "write failed");

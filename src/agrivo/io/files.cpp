@@ -1,5 +1,7 @@
 #include "agrivo/io/files.h"
 
+#include <cerrno>
+#include <cstring>
 #include <string>
 #include <system_error>
 
@@ -12,6 +14,20 @@ void createFolders(const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir, ec);
   if (ec || !std::filesystem::is_directory(dir))
     throw IoError(dir.string(), 0, "cannot create folder: " + (ec ? ec.message() : std::string("not a folder")));
+}
+
+IoError cannotWrite(const std::filesystem::path& file) {
+  const int err = errno;  // before any other call can change it
+  std::error_code ec;
+  const std::filesystem::path dir = file.parent_path();
+  std::string why;
+  if (!dir.empty() && !std::filesystem::is_directory(dir, ec))
+    why = dir.string() + (std::filesystem::exists(dir, ec) ? " is not a folder" : ": no such folder");
+  else if (std::filesystem::is_directory(file, ec))
+    why = "it is a folder";
+  else if (err != 0)
+    why = std::strerror(err);
+  return IoError(file.string(), 0, why.empty() ? "cannot open file for writing" : "cannot open file for writing: " + why);
 }
 
 }  // namespace agrivo

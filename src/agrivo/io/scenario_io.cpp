@@ -14,6 +14,7 @@
 #include "agrivo/camera/ground_plane.h"
 #include "agrivo/core/error.h"
 #include "agrivo/geometry/angles.h"
+#include "agrivo/io/files.h"
 
 namespace agrivo {
 namespace fs = std::filesystem;
@@ -673,7 +674,7 @@ std::string scenarioToYaml(const Scenario& s) {
 void writeScenarioYaml(const fs::path& path, const Scenario& scenario) {
   const std::string text = scenarioToYaml(scenario);
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw IoError(path.string(), 0, "cannot open file for writing");
+  if (!out) throw cannotWrite(path);
   out << text;
   out.flush();
   if (!out) throw IoError(path.string(), 0, "write failed (disk full?)");

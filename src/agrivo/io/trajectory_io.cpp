@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "agrivo/core/error.h"
+#include "agrivo/io/files.h"
 
 namespace agrivo {
 namespace {
@@ -337,15 +338,7 @@ TrajectoryWriter::TrajectoryWriter(const std::filesystem::path& file, Trajectory
       format_(resolveWriteFormat(file, format)),
       flush_every_(flush_every == 0 ? 1 : flush_every),
       out_(std::make_unique<std::ofstream>(file)) {
-  if (!*out_) {
-    std::error_code ec;
-    const std::filesystem::path dir = file.parent_path();
-    if (!dir.empty() && !std::filesystem::is_directory(dir, ec))
-      throw IoError(file.string(), 0,
-                    "cannot open file for writing: " + dir.string() +
-                        (std::filesystem::exists(dir, ec) ? " is not a folder" : ": no such folder"));
-    throw IoError(file.string(), 0, "cannot open file for writing");
-  }
+  if (!*out_) throw cannotWrite(file);
   if (format_ == TrajectoryFormat::kTum) *out_ << "# t[s] x y z qx qy qz qw\n";
   if (format_ == TrajectoryFormat::kEuroc)
     *out_ << "#timestamp [ns], p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], "

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <optional>
 #include <sstream>
+#include <utility>
 
 #include "agrivo/camera/ground_plane.h"
 #include "agrivo/core/error.h"
@@ -126,6 +127,15 @@ void Scenario::validate() const {
     bad("calibration_error.focal_rel must be in (-0.5, 0.5)");
   if (!(calibration_error.baseline_rel > -0.9 && calibration_error.baseline_rel < 0.9))
     bad("calibration_error.baseline_rel must be in (-0.9, 0.9)");
+  // An error is a small offset of a real calibration: a principal point off by more than the
+  // image, a height by more than a few metres or an angle by more than a half turn is a typo.
+  const CalibrationError& ce = calibration_error;
+  if (!(std::fabs(ce.cx_px) <= 1000.0) || !(std::fabs(ce.cy_px) <= 1000.0))
+    bad("calibration_error.cx_px and cy_px must be within +-1000 px");
+  if (!(std::fabs(ce.height_m) <= 10.0)) bad("calibration_error.height_m must be within +-10 m");
+  for (const auto& [field, rad] : {std::pair<const char*, double>{"roll_deg", ce.roll_rad},
+                                  {"pitch_deg", ce.pitch_rad}, {"yaw_deg", ce.yaw_rad}})
+    if (!(std::fabs(rad) <= kPi)) bad(std::string("calibration_error.") + field + " must be within +-180 deg");
 }
 
 // ---- seeds ----
