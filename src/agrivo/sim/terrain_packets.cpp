@@ -86,8 +86,8 @@ inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
   f_hi = above ? f_v : f_hi;
   const I4 quadratic = vabs(f2) * hi * hi > splat(1e-9) * (vabs(f0) + vabs(f_hi));
   const D4 disc = vmax(zero, f1 * f1 - splat(4.0) * f2 * f0);
-  D4 root = zero;
-  for (int k = 0; k < 4; ++k) root[k] = __builtin_sqrt(disc[k]);
+  // (vsqrtpd: correctly rounded, as std::sqrt is, lane by lane; disc >= 0, so no errno path.)
+  const D4 root = __builtin_ia32_sqrtpd256(disc);
   const D4 q = splat(-0.5) * (f1 + vcopysign(root, f1));
   const D4 r1 = q / f2;
   const D4 r2 = q != zero ? f0 / q : r1;
