@@ -394,6 +394,13 @@ TEST_F(CalibrationErrors, BadFocalLength) {
   expectIoError(
       [&] { readCameraCalibration(sensorWith("text.yaml", "500.0, 501.0", "abc, 501.0")); },
       {"text.yaml:14", "intrinsics[0]", "number"});
+  // Finite and positive, but no lens's: refused, naming the file and why.
+  expectIoError(
+      [&] { readCameraCalibration(sensorWith("huge.yaml", "500.0, 501.0", "1e300, 501.0")); },
+      {"huge.yaml", "invalid camera", "exceed 10000 x the image's larger side"});
+  expectIoError(
+      [&] { readCameraCalibration(sensorWith("far.yaml", "320.5, 240.5", "1e9, 240.5")); },
+      {"far.yaml", "invalid camera", "principal point"});
 }
 
 TEST_F(CalibrationErrors, WrongCoefficientCount) {
