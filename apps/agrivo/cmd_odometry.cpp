@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -18,6 +19,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <system_error>
 
 #include "agrivo/core/error.h"
 #include "agrivo/eval/evaluate.h"
@@ -233,13 +235,26 @@ int run(const OdometryArgs& a) {
                              info.root.string(), info.frame_count, info.width, info.height,
                              info.rate_hz, toString(pipeline), a.preset);
 
-  TrajectoryWriter out(a.output);
+  // The log first, then the trajectory: an output that cannot be opened leaves no other
+  // behind with only its header (the log is removed again when the trajectory fails).
   std::ofstream log;
   if (!a.log.empty()) {
     log.open(a.log);
     if (!log) throw cannotWrite(a.log);
     writeLogHeader(log);
   }
+  std::optional<TrajectoryWriter> opened;
+  try {
+    opened.emplace(a.output);
+  } catch (...) {
+    if (log.is_open()) {
+      log.close();
+      std::error_code ec;
+      std::filesystem::remove(a.log, ec);
+    }
+    throw;
+  }
+  TrajectoryWriter& out = *opened;
 
   Trajectory estimate;
   std::size_t frames = 0, lost_frames = 0, loss_events = 0, unreadable = 0, keyframes = 0;

@@ -156,6 +156,14 @@ TEST(CliOdometry, ALogThatCannotBeWrittenSaysWhy) {
   EXPECT_EQ(folder.exit_code, 1);
   EXPECT_NE(folder.err.find("cannot open file for writing: it is a folder"), std::string::npos) << folder.err;
   EXPECT_EQ(folder.err.find("frames 14"), std::string::npos) << "frames were processed: " << folder.err;
+  // Neither output is left behind with only its header when the other cannot be opened.
+  EXPECT_FALSE(std::filesystem::exists(out / "x.tum"));
+  EXPECT_FALSE(std::filesystem::exists(out / "y.tum"));
+  const CliResult traj = runCli("odometry " + q(tapeSequence()) + " -o " + q(out / "no_such_folder" / "z.tum") +
+                                " --log " + q(out / "z.csv"));
+  EXPECT_EQ(traj.exit_code, 1);
+  EXPECT_NE(traj.err.find((out / "no_such_folder").string() + ": no such folder"), std::string::npos) << traj.err;
+  EXPECT_FALSE(std::filesystem::exists(out / "z.csv"));
 }
 
 TEST(CliOdometry, StereoPipelineOnAMonoSequenceIsAClearError) {
