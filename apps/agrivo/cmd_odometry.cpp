@@ -239,8 +239,7 @@ int run(const OdometryArgs& a) {
   // behind with only its header (the log is removed again when the trajectory fails).
   std::ofstream log;
   if (!a.log.empty()) {
-    log.open(a.log);
-    if (!log) throw cannotWrite(a.log);
+    log = openForWriting(a.log);
     writeLogHeader(log);
   }
   std::optional<TrajectoryWriter> opened;

@@ -49,8 +49,7 @@ AslWriter::AslWriter(const fs::path& dir, const sim::SequenceSimulator& simulato
     createFolders(cam_dir / "data");
     writeSensorYaml(cam_dir / "sensor.yaml", toCameraCalibration(c));
     const fs::path csv = cam_dir / "data.csv";
-    auto f = std::make_unique<std::ofstream>(csv, std::ios::binary | std::ios::trunc);
-    if (!*f) throw cannotWrite(csv);
+    auto f = std::make_unique<std::ofstream>(openForWriting(csv, std::ios::binary));
     *f << "#timestamp [ns],filename\n";
     f->flush();
     if (!*f) throw IoError(csv.string(), 0, "write failed (disk full?)");

@@ -321,8 +321,7 @@ void checkWritable(const CameraCalibration& calib) {
 }
 
 void writeText(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw cannotWrite(path);
+  std::ofstream out = openForWriting(path, std::ios::binary);
   out << text;
   out.close();
   if (!out) throw IoError(path.string(), 0, "write failed");

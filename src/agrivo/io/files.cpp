@@ -30,4 +30,11 @@ IoError cannotWrite(const std::filesystem::path& file) {
   return IoError(file.string(), 0, why.empty() ? "cannot open file for writing" : "cannot open file for writing: " + why);
 }
 
+std::ofstream openForWriting(const std::filesystem::path& file, std::ios::openmode mode) {
+  errno = 0;  // (so that cannotWrite gives no reason left by an earlier call)
+  std::ofstream out(file, mode | std::ios::out | std::ios::trunc);
+  if (!out) throw cannotWrite(file);
+  return out;
+}
+
 }  // namespace agrivo

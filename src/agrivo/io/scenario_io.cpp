@@ -673,8 +673,7 @@ std::string scenarioToYaml(const Scenario& s) {
 
 void writeScenarioYaml(const fs::path& path, const Scenario& scenario) {
   const std::string text = scenarioToYaml(scenario);
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw cannotWrite(path);
+  std::ofstream out = openForWriting(path, std::ios::binary);
   out << text;
   out.flush();
   if (!out) throw IoError(path.string(), 0, "write failed (disk full?)");

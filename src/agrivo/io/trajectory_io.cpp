@@ -337,8 +337,7 @@ TrajectoryWriter::TrajectoryWriter(const std::filesystem::path& file, Trajectory
     : file_(file),
       format_(resolveWriteFormat(file, format)),
       flush_every_(flush_every == 0 ? 1 : flush_every),
-      out_(std::make_unique<std::ofstream>(file)) {
-  if (!*out_) throw cannotWrite(file);
+      out_(std::make_unique<std::ofstream>(openForWriting(file))) {
   if (format_ == TrajectoryFormat::kTum) *out_ << "# t[s] x y z qx qy qz qw\n";
   if (format_ == TrajectoryFormat::kEuroc)
     *out_ << "#timestamp [ns], p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], "
