@@ -82,10 +82,10 @@ TEST(PacketMarch, HitsAreTheOneByOneMarchs) {
         const Agreement a =
             compare(*scene, tilted ? mono : down, body * (tilted ? monoMount() : downMount()));
         EXPECT_GT(a.hits, a.rays / 2) << name;
-        // Most rays are finished by the four-lane march; the rest cross a tile's edge or a
-        // level change in the relief (about half of them in the 96 mm of the uneven box seen
-        // by the tilted camera, 2-10 % elsewhere).
-        EXPECT_GT(static_cast<double>(a.in_packets), 0.4 * static_cast<double>(a.rays)) << name;
+        // Most rays are finished by the four-lane march, those a tile's edge or a level change
+        // took out of their packet mostly in packets again (firstHits); the rest, 1-7 % (7 %
+        // over the 96 mm of the uneven box seen by the tilted camera), by the one-by-one march.
+        EXPECT_GT(static_cast<double>(a.in_packets), 0.85 * static_cast<double>(a.rays)) << name;
         rays += a.rays;
         in_packets += a.in_packets;
         std::printf("%-24s %-8s yaw %.1f: %ld rays, %lu finished in packets\n", name, tilted ? "tilted" : "downward",
@@ -95,7 +95,7 @@ TEST(PacketMarch, HitsAreTheOneByOneMarchs) {
       }
     }
   }
-  EXPECT_GT(static_cast<double>(in_packets), 0.85 * static_cast<double>(rays));
+  EXPECT_GT(static_cast<double>(in_packets), 0.9 * static_cast<double>(rays));
 }
 
 // Frames rendered with the four-lane march are the one-by-one march's, pixel for pixel.

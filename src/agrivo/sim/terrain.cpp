@@ -232,25 +232,52 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
     marchEach(o, dirs, count, t0s, t1s, pixel_angles, hits);
     return;
   }
-  // In chunks: the rays the packets leave are gathered for the one-by-one march.
-  constexpr int kChunk = 64;
-  int left[kChunk];
-  double left_t0[kChunk], left_t1[kChunk], left_angle[kChunk];
-  Eigen::Vector3d left_dirs[kChunk];
+  // In chunks. The rays the packets leave (at a tile's edge, a level change, ...) are gathered
+  // and marched in packets again from where each was left, up to kRepacks times: they mostly
+  // leave together (a pixel's four rays cross the same edge), and the four-lane march of a ray
+  // from t0 on is the one-by-one march's from there, so the hits are the same. The rays still
+  // left then go to the one-by-one march.
+  constexpr int kChunk = 64, kRepacks = 2;
+  int left[kChunk], again[kChunk], index[2][kChunk];
+  double left_t0[kChunk], again_t0[kChunk], left_t1[2][kChunk], left_angle[2][kChunk];
+  Eigen::Vector3d left_dirs[2][kChunk];
   SurfaceHit left_hits[kChunk];
   for (int base = 0; base < count; base += kChunk) {
     const int m = std::min(kChunk, count - base);
-    const int n_left =
+    int n_left =
         marchPackets(o, dirs + base, m, t0s + base, t1s + base, pixel_angles + base, hits + base, left, left_t0);
     if (n_left == 0) continue;
+    int cur = 0;  // which of the two buffers holds the rays left
     for (int i = 0; i < n_left; ++i) {
       const int k = base + left[i];
-      left_dirs[i] = dirs[k];
-      left_t1[i] = t1s[k];
-      left_angle[i] = pixel_angles[k];
+      index[0][i] = k;
+      left_dirs[0][i] = dirs[k];
+      left_t1[0][i] = t1s[k];
+      left_angle[0][i] = pixel_angles[k];
     }
-    marchEach(o, left_dirs, n_left, left_t0, left_t1, left_angle, left_hits);
-    for (int i = 0; i < n_left; ++i) hits[base + left[i]] = left_hits[i];
+    for (int pass = 0; pass < kRepacks && n_left >= 4; ++pass) {
+      const int n_again = marchPackets(o, left_dirs[cur], n_left, left_t0, left_t1[cur], left_angle[cur], left_hits,
+                                       again, again_t0);
+      // The rays finished (not in again[]) keep their hits; the others move to the other buffer.
+      bool still[kChunk] = {};
+      for (int j = 0; j < n_again; ++j) still[again[j]] = true;
+      for (int i = 0; i < n_left; ++i)
+        if (!still[i]) hits[index[cur][i]] = left_hits[i];
+      const int next = 1 - cur;
+      for (int j = 0; j < n_again; ++j) {
+        const int i = again[j];
+        index[next][j] = index[cur][i];
+        left_dirs[next][j] = left_dirs[cur][i];
+        left_t1[next][j] = left_t1[cur][i];
+        left_angle[next][j] = left_angle[cur][i];
+        left_t0[j] = again_t0[j];
+      }
+      cur = next;
+      n_left = n_again;
+    }
+    if (n_left == 0) continue;
+    marchEach(o, left_dirs[cur], n_left, left_t0, left_t1[cur], left_angle[cur], left_hits);
+    for (int i = 0; i < n_left; ++i) hits[index[cur][i]] = left_hits[i];
   }
 }
 

@@ -137,9 +137,10 @@ class Terrain {
     /// Where the CPU can (packetMarchAvailable), consecutive rays (the sub-samples of one
     /// pixel) are marched four at a time, in the lanes of vector operations, where they start
     /// at one level in one tile: each lane does the one-by-one march's operations on the same
-    /// values, so the hits are the same. A ray is handed to the one-by-one march where it would
-    /// enter another tile or take a coarser level, where its four start apart, and for the
-    /// last count % 4 rays.
+    /// values, so the hits are the same. A ray leaves its packet where it would enter another
+    /// tile or take a coarser level, where its four start apart, and as one of the last
+    /// count % 4 rays; the rays left are packed four by four again and marched on from there
+    /// (twice at most), and those still left are marched one by one.
     void firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
                    const double* t1s, const double* pixel_angles, SurfaceHit* hits);
     /// Whether firstHits marches rays four at a time (default true); false: every ray one by

@@ -102,6 +102,53 @@ inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
   return none ? minus_one : tau;
 }
 
+// out[k] = {t[k], dzdx[k], dzdy[k]} for the lanes k of `hit`, the others left as they are:
+// the four SurfaceHits (12 doubles) as three 4-vectors, each blended with what is there, so
+// with no branch per lane (a packet's lanes meet the surface in unpredictable orders).
+static_assert(sizeof(Terrain::Sampler::SurfaceHit) == 3 * sizeof(double), "a SurfaceHit is its three doubles");
+inline void storeHits(Terrain::Sampler::SurfaceHit* out, I4 hit, D4 t, D4 dzdx, D4 dzdy) {
+  // {t0 x0 y0 t1}, {x1 y1 t2 x2}, {y2 t3 x3 y3} (x: dzdx, y: dzdy) and the lanes they are of.
+  const D4 r0 = __builtin_shuffle(__builtin_shuffle(t, dzdx, I4{0, 4, 0, 1}), dzdy, I4{0, 1, 4, 3});
+  const D4 r1 = __builtin_shuffle(__builtin_shuffle(dzdx, dzdy, I4{1, 5, 1, 2}), t, I4{0, 1, 6, 3});
+  const D4 r2 = __builtin_shuffle(__builtin_shuffle(dzdy, dzdx, I4{2, 2, 7, 3}), t, I4{0, 7, 2, 3});
+  const I4 m0 = __builtin_shuffle(hit, I4{0, 0, 0, 1}), m1 = __builtin_shuffle(hit, I4{1, 1, 2, 2}),
+           m2 = __builtin_shuffle(hit, I4{2, 3, 3, 3});
+  char* p = reinterpret_cast<char*>(out);
+  D4 o0, o1, o2;
+  std::memcpy(&o0, p, sizeof o0);
+  std::memcpy(&o1, p + sizeof o0, sizeof o1);
+  std::memcpy(&o2, p + 2 * sizeof o0, sizeof o2);
+  o0 = m0 ? r0 : o0;
+  o1 = m1 ? r1 : o1;
+  o2 = m2 ? r2 : o2;
+  std::memcpy(p, &o0, sizeof o0);
+  std::memcpy(p + sizeof o0, &o1, sizeof o1);
+  std::memcpy(p + 2 * sizeof o0, &o2, sizeof o2);
+}
+
+// The x, y and z of four consecutive directions (12 doubles) as three 4-vectors, moved, not
+// computed.
+static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "a Vector3d is its three doubles");
+inline void loadDirs(const Eigen::Vector3d* d, D4* x, D4* y, D4* z) {
+  const char* p = reinterpret_cast<const char*>(d);
+  D4 a, b, c;  // {x0 y0 z0 x1}, {y1 z1 x2 y2}, {z2 x3 y3 z3}
+  std::memcpy(&a, p, sizeof a);
+  std::memcpy(&b, p + sizeof a, sizeof b);
+  std::memcpy(&c, p + 2 * sizeof a, sizeof c);
+  *x = __builtin_shuffle(__builtin_shuffle(a, b, I4{0, 3, 6, 0}), c, I4{0, 1, 2, 5});
+  *y = __builtin_shuffle(__builtin_shuffle(a, b, I4{1, 4, 7, 0}), c, I4{0, 1, 2, 6});
+  *z = __builtin_shuffle(__builtin_shuffle(a, b, I4{2, 5, 0, 0}), c, I4{0, 1, 4, 7});
+}
+
+// Four SurfaceHit()s ({t = -1, dzdx = 0, dzdy = 0} each) by three stores.
+inline void clearHits(Terrain::Sampler::SurfaceHit* out) {
+  const D4 r0 = {-1.0, 0.0, 0.0, -1.0}, r1 = {0.0, 0.0, -1.0, 0.0}, r2 = {0.0, -1.0, 0.0, 0.0};
+  char* p = reinterpret_cast<char*>(out);
+  std::memcpy(p, &r0, sizeof r0);
+  std::memcpy(p + sizeof r0, &r1, sizeof r1);
+  std::memcpy(p + 2 * sizeof r0, &r2, sizeof r2);
+}
+
 // One packet's march: its four lanes' rays and the march's state of each (see marchPackets).
 struct Packet {
   int base;  // its first ray
@@ -221,13 +268,8 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
       const D4 tau = f0 <= zero ? zero : root;
       hit = below & (tau >= zero);
       if (any(hit)) {
-        for (int k = 0; k < 4; ++k) {
-          if (!hit[k]) continue;
-          SurfaceHit& sh = hits[q.base + k];
-          sh.t = q.ta[k] + tau[k];
-          sh.dzdx = (e10[k] + kk[k] * (wa[k] + tau[k] * q.dw[k])) * q.inv;
-          sh.dzdy = (e01[k] + kk[k] * (ua[k] + tau[k] * q.du[k])) * q.inv;
-        }
+        storeHits(hits + q.base, hit, q.ta + tau, (e10 + kk * (wa + tau * q.dw)) * q.inv,
+                  (e01 + kk * (ua + tau * q.du)) * q.inv);
         q.active &= ~hit;
       }
     }
@@ -250,16 +292,11 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
   };
   for (int base = 0; base < full; base += 4) {
     D4 dx, dy, dz, t0v, t1v, pa;
-    for (int k = 0; k < 4; ++k) {
-      const Eigen::Vector3d& d = dirs[base + k];
-      dx[k] = d.x();
-      dy[k] = d.y();
-      dz[k] = d.z();
-      t0v[k] = t0s[base + k];
-      t1v[k] = t1s[base + k];
-      pa[k] = pixel_angles[base + k];
-      hits[base + k] = SurfaceHit();
-    }
+    loadDirs(dirs + base, &dx, &dy, &dz);
+    std::memcpy(&t0v, t0s + base, sizeof t0v);
+    std::memcpy(&t1v, t1s + base, sizeof t1v);
+    std::memcpy(&pa, pixel_angles + base, sizeof pa);
+    clearHits(hits + base);
     // A ray that does not descend, or whose range misses the relief, meets nothing.
     const I4 descends = dz < zero;
     const D4 inv_dz = splat(1.0) / dz;
