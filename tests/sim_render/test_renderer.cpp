@@ -309,6 +309,51 @@ TEST(Renderer, MultiThreadedFrameEqualsSingleThreaded) {
   EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
 }
 
+TEST(Renderer, GroundRowsWithoutBoxesEqualTheGeneralPath) {
+  // A height field with no boxes is rendered by its own row loop (renderGroundRow); a box far
+  // behind the camera, seen by no ray, sends the same frame through the general one (castRays
+  // and shade). Both do the same operations, so the frames are equal to the bit: over relief
+  // under both rigs (the downward one through the raster), with and without shadows.
+  for (const bool down : {false, true})
+    for (const bool shadows : {false, true}) {
+      auto lean = down ? materialScene("soil") : analyticScene(4, 0.03);
+      if (shadows) {
+        ShadowCaster own;
+        own.centre = {0.6, 0.1};
+        own.half_size = {0.3, 0.2};
+        lean->shadows.push_back(own);
+      }
+      auto general = std::make_shared<Scene>(*lean);
+      BoxObject behind;
+      behind.name = "behind";
+      behind.min_w = {-30.0, -1.0, 0.0};
+      behind.max_w = {-29.0, 1.0, 1.0};
+      general->boxes.push_back(behind);
+      RenderOptions o;
+      o.supersampling = 2;
+      // The tilted rig at half its resolution (the same field of view); the downward one as it
+      // is, where the raster finds most rays' cells.
+      Camera cam = down ? downCamera() : monoCamera();
+      if (!down) {
+        cam.width /= 2;
+        cam.height /= 2;
+        cam.fx /= 2;
+        cam.fy /= 2;
+        cam.cx = 159.5;
+        cam.cy = 119.5;
+      }
+      const SE3d mount = down ? downMount() : monoMount();
+      const SE3d pose = SE3d::fromYaw(0.2, {0.05, -0.1, 0.0});
+      const cv::Mat a = Renderer(lean, cam, mount, o).renderRadiance(pose, 0);
+      const cv::Mat b = Renderer(general, cam, mount, o).renderRadiance(pose, 0);
+      EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << (down ? "down" : "tilted") << (shadows ? ", shadows" : "");
+      // (The frame sees relief: not a constant image.)
+      cv::Scalar mean, sd;
+      cv::meanStdDev(a, mean, sd);
+      EXPECT_GT(sd[0], 0.01);
+    }
+}
+
 TEST(Renderer, InvalidInputsAreRejected) {
   auto scene = analyticScene(1);
   Camera bad = monoCamera();

@@ -123,13 +123,8 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
                         const std::size_t* samples) const {
   const Scene& sc = *scene_;
   constexpr int kChunk = 64;
-  double t0[kChunk], t1[kChunk], best[kChunk], footprint_angle[kChunk];
+  double t1[kChunk], best[kChunk], footprint_angle[kChunk];
   Terrain::Sampler::SurfaceHit g[kChunk];
-  // The rays the raster leaves, gathered for the march.
-  Eigen::Vector3d m_dirs[kChunk];
-  double m_t0[kChunk], m_t1[kChunk], m_angle[kChunk];
-  Terrain::Sampler::SurfaceHit m_g[kChunk];
-  int m_index[kChunk];
   for (int base = 0; base < n; base += kChunk) {
     const int m = std::min(kChunk, n - base);
     for (int k = 0; k < m; ++k) {
@@ -155,28 +150,9 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
       // (see shade in renderRows): a sub-sample seen at incidence cos i covers t * angle /
       // sqrt(cos i) on a side, and relief finer than that is not resolved by it either.
       footprint_angle[k] = pixel_angles[base + k] / std::sqrt(std::max(-d.z(), 1e-3));
-      t0[k] = 0.0;
       t1[k] = d.z() < -1e-12 ? best[k] : -1.0;
     }
-    bool any_cell = false;
-    for (int k = 0; raster && k < m && !any_cell; ++k) any_cell = raster->hasCell(samples[base + k]);
-    if (!any_cell) {
-      sampler.firstHits(o, dirs + base, m, t0, t1, footprint_angle, g);
-    } else {
-      // t1 <= t0 = 0: an empty range (a ray that does not descend).
-      const int marched = raster->hits(samples + base, dirs + base, footprint_angle, t1, m, g, m_index);
-      for (int i = 0; i < marched; ++i) {
-        const int k = m_index[i];
-        m_dirs[i] = dirs[base + k];
-        m_t0[i] = t0[k];
-        m_t1[i] = t1[k];
-        m_angle[i] = footprint_angle[k];
-      }
-      if (marched > 0) {
-        sampler.firstHits(o, m_dirs, marched, m_t0, m_t1, m_angle, m_g);
-        for (int i = 0; i < marched; ++i) g[m_index[i]] = m_g[i];
-      }
-    }
+    groundHits(o, dirs + base, footprint_angle, t1, m, sampler, raster, samples ? samples + base : nullptr, g);
     for (int k = 0; k < m; ++k) {
       RayHit& hit = hits[base + k];
       if (g[k].t > 0.0 && g[k].t < best[k]) {
@@ -192,6 +168,108 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
         hit.range = best[k];
         hit.p_w = o + best[k] * dirs[base + k];
       }
+    }
+  }
+}
+
+void Renderer::groundHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, const double* footprint_angles,
+                          const double* t1s, int n, Terrain::Sampler& sampler, const GroundRaster* raster,
+                          const std::size_t* samples, Terrain::Sampler::SurfaceHit* g) const {
+  constexpr int kChunk = 64;
+  static const double kZeros[kChunk] = {};  // every range starts at 0
+  // The rays the raster leaves, gathered for the march.
+  Eigen::Vector3d m_dirs[kChunk];
+  double m_t1[kChunk], m_angle[kChunk];
+  Terrain::Sampler::SurfaceHit m_g[kChunk];
+  int m_index[kChunk];
+  for (int base = 0; base < n; base += kChunk) {
+    const int m = std::min(kChunk, n - base);
+    bool any_cell = false;
+    for (int k = 0; raster && k < m && !any_cell; ++k) any_cell = raster->hasCell(samples[base + k]);
+    if (!any_cell) {
+      sampler.firstHits(o, dirs + base, m, kZeros, t1s + base, footprint_angles + base, g + base);
+      continue;
+    }
+    // t1 <= t0 = 0: an empty range (a ray that does not descend).
+    const int marched =
+        raster->hits(samples + base, dirs + base, footprint_angles + base, t1s + base, m, g + base, m_index);
+    for (int i = 0; i < marched; ++i) {
+      const int k = base + m_index[i];
+      m_dirs[i] = dirs[k];
+      m_t1[i] = t1s[k];
+      m_angle[i] = footprint_angles[k];
+    }
+    if (marched > 0) {
+      sampler.firstHits(o, m_dirs, marched, kZeros, m_t1, m_angle, m_g);
+      for (int i = 0; i < marched; ++i) g[base + m_index[i]] = m_g[i];
+    }
+  }
+}
+
+template <class SunVisibility>
+[[gnu::noinline]] void Renderer::renderGroundRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v,
+                                                 Terrain::Sampler& sampler, const GroundRaster* raster,
+                                                 const SunVisibility& sun_visibility, float* dst) const {
+  const Scene& sc = *scene_;
+  const int ss = options_.supersampling;
+  const int nss = ss * ss;
+  const int W = camera_.width;
+  const double inv_n = 1.0 / nss;
+  const double sky = sc.light.sky, max_range = sc.max_range_m, ambient = sc.light.ambient, sun = sc.light.sun;
+  const Eigen::Vector3d to_sun = sc.light.to_sun_w.normalized();
+  // Pixels in groups of about 64 rays, as renderRows casts them.
+  // (A pixel has at most 64 sub-samples: supersampling <= 8, RenderOptions::Check.)
+  constexpr int kChunk = 64;
+  const int group = std::max(1, kChunk / nss);
+  Eigen::Vector3d dirs[kChunk];
+  double angle[kChunk], footprint_angle[kChunk], t1[kChunk];
+  std::size_t samples[kChunk];
+  Terrain::Sampler::SurfaceHit g[kChunk];
+  int first[kChunk + 1];
+  const std::size_t pix0 = static_cast<std::size_t>(v) * W;
+  for (int u0 = 0; u0 < W; u0 += group) {
+    const int u1 = std::min(W, u0 + group);
+    int n = 0;
+    for (int u = u0; u < u1; ++u) {
+      const std::size_t pix = pix0 + static_cast<std::size_t>(u);
+      const Eigen::Vector3f* rays = &rays_s_[pix * nss];
+      first[u - u0] = n;
+      for (int k = 0; k < nss; ++k) {
+        const Eigen::Vector3f& r = rays[k];
+        if (std::isnan(r.z())) continue;  // outside the lens model: black
+        const Eigen::Vector3d d = R * r.cast<double>();
+        dirs[n] = d;
+        angle[n] = pixel_angle_[pix];
+        samples[n] = pix * static_cast<std::size_t>(nss) + static_cast<std::size_t>(k);
+        // As castRays: the footprint angle of the march, and the range (none for a ray that
+        // does not descend).
+        footprint_angle[n] = angle[n] / std::sqrt(std::max(-d.z(), 1e-3));
+        t1[n] = d.z() < -1e-12 ? max_range : -1.0;
+        ++n;
+      }
+    }
+    first[u1 - u0] = n;
+    groundHits(o, dirs, footprint_angle, t1, n, sampler, raster, samples, g);
+    for (int u = u0; u < u1; ++u) {
+      double sum = 0.0;
+      for (int k = first[u - u0]; k < first[u - u0 + 1]; ++k) {
+        const double t = g[k].t;
+        if (!(t > 0.0 && t < max_range)) {
+          sum += sky;
+          continue;
+        }
+        // As castRays and shade: the unit normal, the point, the footprint's mip levels, the light.
+        const double inv_len = 1.0 / std::sqrt(g[k].dzdx * g[k].dzdx + g[k].dzdy * g[k].dzdy + 1.0);
+        const Eigen::Vector3d nrm(-g[k].dzdx * inv_len, -g[k].dzdy * inv_len, inv_len);
+        const Eigen::Vector3d p = o + t * dirs[k];
+        const double cos_inc = std::max(std::fabs(nrm.dot(dirs[k])), 1e-3);
+        const Terrain::Sampler::Lod lod = sampler.lodFor(t * angle[k] / std::sqrt(cos_inc));
+        float a;
+        sampler.albedos(&p.x(), &p.y(), 1, lod, &a);
+        const double irr = ambient + sun * std::max(0.0, nrm.dot(to_sun)) * sun_visibility(p);
+        sum += static_cast<double>(a) * irr;
+      }
+      dst[u] = static_cast<float>(sum * inv_n);
     }
   }
 }
@@ -409,6 +487,13 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
           return sc.light.ambient + sun_irradiance * sunVisibility({x, y, h0});
         }, dst);
       }
+      continue;
+    }
+    if (sc.boxes.empty()) {
+      if (casters.empty())
+        renderGroundRow(R, o, v, sampler, raster, [](const Eigen::Vector3d&) { return 1.0; }, dst);
+      else
+        renderGroundRow(R, o, v, sampler, raster, sunVisibility, dst);
       continue;
     }
     for (int u0 = 0; u0 < W; u0 += group) {

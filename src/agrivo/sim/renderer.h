@@ -82,8 +82,20 @@ class Renderer {
   void castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* d_w, const double* pixel_angle, int n,
                 TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits, const GroundRaster* raster = nullptr,
                 const std::size_t* samples = nullptr) const;
+  /// The ground part of castRays: the first crossing of ray k (from o, direction dirs[k],
+  /// over [0, t1s[k]); t1s[k] <= 0: none) with the height field, footprint angle
+  /// footprint_angles[k]: the raster's where it found one, the rest marched.
+  void groundHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, const double* footprint_angles,
+                  const double* t1s, int n, Terrain::Sampler& sampler, const GroundRaster* raster,
+                  const std::size_t* samples, Terrain::Sampler::SurfaceHit* g) const;
   void renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out,
                   const GroundRaster* raster) const;
+  /// A height field and no boxes: the image row v, its rays cast and shaded as castRays and
+  /// renderRows's shade do it (the same operations, so the same image), without the general
+  /// hit records between them.
+  template <class SunVisibility>
+  void renderGroundRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v, Terrain::Sampler& sampler,
+                       const GroundRaster* raster, const SunVisibility& sun_visibility, float* dst) const;
   template <class Irradiance>
   void renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v, Terrain::Sampler& sampler,
                      const Irradiance& irradiance, float* dst) const;
