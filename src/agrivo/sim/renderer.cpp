@@ -92,8 +92,10 @@ Renderer::Renderer(std::shared_ptr<const Scene> scene, Camera camera, SE3d T_BS,
           Eigen::Vector3d ray;
           if (camera_.unproject(uv, &ray))
             rays_s_[k] = ray.cast<float>();
-          else
+          else {
             rays_s_[k] = Eigen::Vector3f(nan, nan, nan);
+            all_rays_valid_ = false;
+          }
         }
       }
       // Angle of one sub-sample: from the rays of the pixel's neighbours in u.
@@ -226,48 +228,69 @@ template <class SunVisibility>
   std::size_t samples[kChunk];
   Terrain::Sampler::SurfaceHit g[kChunk];
   int first[kChunk + 1];
+  // The light of ray i (its hit, if any, lit).
+  auto light = [&](int i) {
+    const double t = g[i].t;
+    if (!(t > 0.0 && t < max_range)) return sky;
+    // As castRays and shade: the unit normal, the point, the footprint's mip levels, the light.
+    const double inv_len = 1.0 / std::sqrt(g[i].dzdx * g[i].dzdx + g[i].dzdy * g[i].dzdy + 1.0);
+    const Eigen::Vector3d nrm(-g[i].dzdx * inv_len, -g[i].dzdy * inv_len, inv_len);
+    const Eigen::Vector3d p = o + t * dirs[i];
+    const double cos_inc = std::max(std::fabs(nrm.dot(dirs[i])), 1e-3);
+    const Terrain::Sampler::Lod lod = sampler.lodFor(t * angle[i] / std::sqrt(cos_inc));
+    float a;
+    sampler.albedos(&p.x(), &p.y(), 1, lod, &a);
+    const double irr = ambient + sun * std::max(0.0, nrm.dot(to_sun)) * sun_visibility(p);
+    return static_cast<double>(a) * irr;
+  };
+  // Ray i: as castRays sets it up.
+  auto setUp = [&](int i, std::size_t pix, int k, const Eigen::Vector3f& r) {
+    const Eigen::Vector3d d = R * r.cast<double>();
+    dirs[i] = d;
+    angle[i] = pixel_angle_[pix];
+    samples[i] = pix * static_cast<std::size_t>(nss) + static_cast<std::size_t>(k);
+    // The footprint angle of the march, and the range (none for a ray that does not descend).
+    footprint_angle[i] = angle[i] / std::sqrt(std::max(-d.z(), 1e-3));
+    t1[i] = d.z() < -1e-12 ? max_range : -1.0;
+  };
+  // Where the march finds the hits (no raster) and every sub-sample has a ray, the rays go by
+  // sub-sample rows across the group's pixels: four consecutive rays (a packet of the march)
+  // then lie in one image row, where they meet the ground at about one range and cross about as
+  // many cells, rather than in a pixel's two rows (2-3 % fewer instructions). Where the raster
+  // finds most of them, pixel by pixel (its tables are in that order).
+  const bool by_rows = raster == nullptr && all_rays_valid_;
   const std::size_t pix0 = static_cast<std::size_t>(v) * W;
   for (int u0 = 0; u0 < W; u0 += group) {
     const int u1 = std::min(W, u0 + group);
+    const int row_rays = (u1 - u0) * ss;  // rays of one sub-sample row of the group (by_rows)
     int n = 0;
-    for (int u = u0; u < u1; ++u) {
-      const std::size_t pix = pix0 + static_cast<std::size_t>(u);
-      const Eigen::Vector3f* rays = &rays_s_[pix * nss];
-      first[u - u0] = n;
-      for (int k = 0; k < nss; ++k) {
-        const Eigen::Vector3f& r = rays[k];
-        if (std::isnan(r.z())) continue;  // outside the lens model: black
-        const Eigen::Vector3d d = R * r.cast<double>();
-        dirs[n] = d;
-        angle[n] = pixel_angle_[pix];
-        samples[n] = pix * static_cast<std::size_t>(nss) + static_cast<std::size_t>(k);
-        // As castRays: the footprint angle of the march, and the range (none for a ray that
-        // does not descend).
-        footprint_angle[n] = angle[n] / std::sqrt(std::max(-d.z(), 1e-3));
-        t1[n] = d.z() < -1e-12 ? max_range : -1.0;
-        ++n;
+    if (by_rows) {
+      for (int sy = 0; sy < ss; ++sy)
+        for (int u = u0; u < u1; ++u) {
+          const std::size_t pix = pix0 + static_cast<std::size_t>(u);
+          for (int sx = 0; sx < ss; ++sx, ++n) setUp(n, pix, sy * ss + sx, rays_s_[pix * nss + sy * ss + sx]);
+        }
+    } else {
+      for (int u = u0; u < u1; ++u) {
+        const std::size_t pix = pix0 + static_cast<std::size_t>(u);
+        first[u - u0] = n;
+        for (int k = 0; k < nss; ++k) {
+          const Eigen::Vector3f& r = rays_s_[pix * nss + k];
+          if (std::isnan(r.z())) continue;  // outside the lens model: black
+          setUp(n++, pix, k, r);
+        }
       }
+      first[u1 - u0] = n;
     }
-    first[u1 - u0] = n;
     groundHits(o, dirs, footprint_angle, t1, n, sampler, raster, samples, g);
     for (int u = u0; u < u1; ++u) {
+      // The sub-samples in the order castRays and shade sum them.
       double sum = 0.0;
-      for (int k = first[u - u0]; k < first[u - u0 + 1]; ++k) {
-        const double t = g[k].t;
-        if (!(t > 0.0 && t < max_range)) {
-          sum += sky;
-          continue;
-        }
-        // As castRays and shade: the unit normal, the point, the footprint's mip levels, the light.
-        const double inv_len = 1.0 / std::sqrt(g[k].dzdx * g[k].dzdx + g[k].dzdy * g[k].dzdy + 1.0);
-        const Eigen::Vector3d nrm(-g[k].dzdx * inv_len, -g[k].dzdy * inv_len, inv_len);
-        const Eigen::Vector3d p = o + t * dirs[k];
-        const double cos_inc = std::max(std::fabs(nrm.dot(dirs[k])), 1e-3);
-        const Terrain::Sampler::Lod lod = sampler.lodFor(t * angle[k] / std::sqrt(cos_inc));
-        float a;
-        sampler.albedos(&p.x(), &p.y(), 1, lod, &a);
-        const double irr = ambient + sun * std::max(0.0, nrm.dot(to_sun)) * sun_visibility(p);
-        sum += static_cast<double>(a) * irr;
+      if (by_rows) {
+        for (int sy = 0; sy < ss; ++sy)
+          for (int sx = 0; sx < ss; ++sx) sum += light(sy * row_rays + (u - u0) * ss + sx);
+      } else {
+        for (int i = first[u - u0]; i < first[u - u0 + 1]; ++i) sum += light(i);
       }
       dst[u] = static_cast<float>(sum * inv_n);
     }

@@ -108,6 +108,7 @@ class Renderer {
   // invalid rays (outside the model's domain) have z = NaN.
   std::vector<Eigen::Vector3f> rays_s_;
   std::vector<float> pixel_angle_;  ///< angle subtended by one sub-sample (rad), per pixel
+  bool all_rays_valid_ = true;      ///< no sub-sample lies outside the lens model's domain
 };
 
 }  // namespace agrivo::sim
