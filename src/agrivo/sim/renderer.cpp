@@ -47,6 +47,25 @@ double intersectBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Ei
   return t0;
 }
 
+// The unit normal of the surface a ray met, from its height gradient there: by one square root
+// and one division (normalized() divides each component).
+inline Eigen::Vector3d unitNormal(const Terrain::Sampler::SurfaceHit& g) {
+  const double inv_len = 1.0 / std::sqrt(g.dzdx * g.dzdx + g.dzdy * g.dzdy + 1.0);
+  return Eigen::Vector3d(-g.dzdx * inv_len, -g.dzdy * inv_len, inv_len);
+}
+
+// The ground's albedo where the ray along d met it at p, range t, through a sub-sample of
+// angle `angle`, surface normal n: the texture filtered over the sub-sample's footprint there,
+// t * angle / sqrt(cos i) on a side at incidence cos i.
+inline double groundAlbedo(Terrain::Sampler& sampler, const Eigen::Vector3d& p, const Eigen::Vector3d& n,
+                           const Eigen::Vector3d& d, double t, double angle) {
+  const double cos_inc = std::max(std::fabs(n.dot(d)), 1e-3);
+  const Terrain::Sampler::Lod lod = sampler.lodFor(t * angle / std::sqrt(cos_inc));
+  float a;
+  sampler.albedos(&p.x(), &p.y(), 1, lod, &a);
+  return a;
+}
+
 }  // namespace
 
 bool RenderOptions::Check(std::string* why) const {
@@ -161,10 +180,7 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
         best[k] = g[k].t;
         hit.what = RayHit::What::kGround;
         hit.box = -1;
-        // The unit normal by one square root and one division (normalized() divides each
-        // component).
-        const double inv_len = 1.0 / std::sqrt(g[k].dzdx * g[k].dzdx + g[k].dzdy * g[k].dzdy + 1.0);
-        hit.n_w = Eigen::Vector3d(-g[k].dzdx * inv_len, -g[k].dzdy * inv_len, inv_len);
+        hit.n_w = unitNormal(g[k]);
       }
       if (hit.what != RayHit::What::kNothing) {
         hit.range = best[k];
@@ -232,16 +248,11 @@ template <class SunVisibility>
   auto light = [&](int i) {
     const double t = g[i].t;
     if (!(t > 0.0 && t < max_range)) return sky;
-    // As castRays and shade: the unit normal, the point, the footprint's mip levels, the light.
-    const double inv_len = 1.0 / std::sqrt(g[i].dzdx * g[i].dzdx + g[i].dzdy * g[i].dzdy + 1.0);
-    const Eigen::Vector3d nrm(-g[i].dzdx * inv_len, -g[i].dzdy * inv_len, inv_len);
+    // As castRays and shade compute it.
+    const Eigen::Vector3d nrm = unitNormal(g[i]);
     const Eigen::Vector3d p = o + t * dirs[i];
-    const double cos_inc = std::max(std::fabs(nrm.dot(dirs[i])), 1e-3);
-    const Terrain::Sampler::Lod lod = sampler.lodFor(t * angle[i] / std::sqrt(cos_inc));
-    float a;
-    sampler.albedos(&p.x(), &p.y(), 1, lod, &a);
     const double irr = ambient + sun * std::max(0.0, nrm.dot(to_sun)) * sun_visibility(p);
-    return static_cast<double>(a) * irr;
+    return groundAlbedo(sampler, p, nrm, dirs[i], t, angle[i]) * irr;
   };
   // Ray i: as castRays sets it up.
   auto setUp = [&](int i, std::size_t pix, int k, const Eigen::Vector3f& r) {
@@ -463,8 +474,7 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
     double albedo;
     if (hit.what == RayHit::What::kGround) {
       n = hit.n_w;
-      const double cos_inc = std::max(std::fabs(n.dot(d)), 1e-3);
-      albedo = sampler.albedo(p.x(), p.y(), hit.range * pixel_angle / std::sqrt(cos_inc));
+      albedo = groundAlbedo(sampler, p, n, d, hit.range, pixel_angle);
     } else {
       const BoxObject& box = sc.boxes[static_cast<std::size_t>(hit.box)];
       const Eigen::Vector3d shift = box.velocity_w * nsToSeconds(t_ns - box.t_ref_ns);
