@@ -1,7 +1,11 @@
 #pragma once
 // Rigs and scenes shared by the renderer tests: the two seeds' cameras over analytic ground.
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "agrivo/camera/camera.h"
 #include "agrivo/camera/ground_plane.h"
@@ -49,6 +53,34 @@ inline std::shared_ptr<Scene> materialScene(const std::string& name) {
   auto scene = std::make_shared<Scene>();
   scene->ground = std::make_shared<Terrain>(makeMaterial(name, 1));
   return scene;
+}
+
+// The renderer's sub-sample rays (camera frame, rounded to float) and per-pixel sub-sample
+// angles, in its order (Renderer's constructor).
+struct Rays {
+  std::vector<Eigen::Vector3f> dirs;
+  std::vector<float> angle;
+};
+inline Rays raysOf(const Camera& c, int ss) {
+  Rays r;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 0; v < c.height; ++v)
+    for (int u = 0; u < c.width; ++u) {
+      for (int sy = 0; sy < ss; ++sy)
+        for (int sx = 0; sx < ss; ++sx) {
+          Eigen::Vector3d ray;
+          if (c.unproject({u - 0.5 + (sx + 0.5) / ss, v - 0.5 + (sy + 0.5) / ss}, &ray))
+            r.dirs.push_back(ray.cast<float>());
+          else
+            r.dirs.emplace_back(nan, nan, nan);
+        }
+      Eigen::Vector3d r0, r1;
+      double ang = 1.0 / c.fx;
+      if (c.unproject({u - 0.5, v + 0.0}, &r0) && c.unproject({u + 0.5, v + 0.0}, &r1))
+        ang = std::acos(std::clamp(r0.dot(r1), -1.0, 1.0));
+      r.angle.push_back(static_cast<float>(ang / ss));
+    }
+  return r;
 }
 
 }  // namespace agrivo::sim::test

@@ -13,34 +13,6 @@
 namespace agrivo::sim::test {
 namespace {
 
-// The renderer's sub-sample rays (camera frame, rounded to float) and per-pixel sub-sample
-// angles, in its order (Renderer's constructor).
-struct Rays {
-  std::vector<Eigen::Vector3f> dirs;
-  std::vector<float> angle;
-};
-Rays raysOf(const Camera& c, int ss) {
-  Rays r;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (int v = 0; v < c.height; ++v)
-    for (int u = 0; u < c.width; ++u) {
-      for (int sy = 0; sy < ss; ++sy)
-        for (int sx = 0; sx < ss; ++sx) {
-          Eigen::Vector3d ray;
-          if (c.unproject({u - 0.5 + (sx + 0.5) / ss, v - 0.5 + (sy + 0.5) / ss}, &ray))
-            r.dirs.push_back(ray.cast<float>());
-          else
-            r.dirs.emplace_back(nan, nan, nan);
-        }
-      Eigen::Vector3d r0, r1;
-      double ang = 1.0 / c.fx;
-      if (c.unproject({u - 0.5, v + 0.0}, &r0) && c.unproject({u + 0.5, v + 0.0}, &r1))
-        ang = std::acos(std::clamp(r0.dot(r1), -1.0, 1.0));
-      r.angle.push_back(static_cast<float>(ang / ss));
-    }
-  return r;
-}
-
 struct Agreement {
   long samples = 0, covered = 0, same = 0, differ = 0;
 };

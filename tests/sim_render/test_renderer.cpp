@@ -4,6 +4,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "agrivo/core/error.h"
+#include "agrivo/sim/ground_raster.h"
 
 #include "ecc_shift.h"
 #include "render_fixtures.h"
@@ -344,6 +345,14 @@ TEST(Renderer, GroundRowsWithoutBoxesEqualTheGeneralPath) {
       }
       const SE3d mount = down ? downMount() : monoMount();
       const SE3d pose = SE3d::fromYaw(0.2, {0.05, -0.1, 0.0});
+      // Which way the ground rows find their hits: the raster under the downward rig, the march
+      // alone (its rays by sub-sample rows) under the tilted one.
+      GroundRaster raster;
+      const Rays rays = raysOf(cam, o.supersampling);
+      const SE3d T_ws = pose * mount;
+      raster.build(*lean->ground, cam, T_ws.rotation(), T_ws.translation(), rays.dirs.data(), rays.angle.data(),
+                   o.supersampling, lean->max_range_m);
+      EXPECT_EQ(raster.drawn(), down);
       const cv::Mat a = Renderer(lean, cam, mount, o).renderRadiance(pose, 0);
       const cv::Mat b = Renderer(general, cam, mount, o).renderRadiance(pose, 0);
       EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << (down ? "down" : "tilted") << (shadows ? ", shadows" : "");
