@@ -314,9 +314,14 @@ TEST(Renderer, GroundRowsWithoutBoxesEqualTheGeneralPath) {
   // A height field with no boxes is rendered by its own row loop (renderGroundRow); a box far
   // behind the camera, seen by no ray, sends the same frame through the general one (castRays
   // and shade). Both do the same operations, so the frames are equal to the bit: over relief
-  // under both rigs (the downward one through the raster), with and without shadows.
-  for (const bool down : {false, true})
+  // under both rigs (the downward one through the raster), with and without shadows, and under
+  // a tilted lens whose model ends inside the image (sub-samples without a ray: the row loop
+  // then keeps the pixels' order without the raster).
+  enum class Rig { kTilted, kTiltedLensEdge, kDown };
+  for (const Rig rig : {Rig::kTilted, Rig::kTiltedLensEdge, Rig::kDown})
     for (const bool shadows : {false, true}) {
+      const bool down = rig == Rig::kDown;
+      const char* name = down ? "down" : (rig == Rig::kTilted ? "tilted" : "tilted, lens edge");
       auto lean = down ? materialScene("soil") : analyticScene(4, 0.03);
       if (shadows) {
         ShadowCaster own;
@@ -343,23 +348,39 @@ TEST(Renderer, GroundRowsWithoutBoxesEqualTheGeneralPath) {
         cam.cx = 159.5;
         cam.cy = 119.5;
       }
+      if (rig == Rig::kTiltedLensEdge) {
+        // Barrel distortion whose radial map stops increasing at a distorted radius of 0.54,
+        // inside the image's sides (0.60) and corners (0.75): no ray there.
+        cam.model = DistortionModel::kRadTan;
+        cam.distortion = {-0.5, 0.0, 0.0, 0.0};
+      }
       const SE3d mount = down ? downMount() : monoMount();
       const SE3d pose = SE3d::fromYaw(0.2, {0.05, -0.1, 0.0});
       // Which way the ground rows find their hits: the raster under the downward rig, the march
-      // alone (its rays by sub-sample rows) under the tilted one.
+      // alone under the tilted one (its rays by sub-sample rows where every sub-sample has one).
       GroundRaster raster;
       const Rays rays = raysOf(cam, o.supersampling);
       const SE3d T_ws = pose * mount;
       raster.build(*lean->ground, cam, T_ws.rotation(), T_ws.translation(), rays.dirs.data(), rays.angle.data(),
                    o.supersampling, lean->max_range_m);
-      EXPECT_EQ(raster.drawn(), down);
+      EXPECT_EQ(raster.drawn(), down) << name;
+      const auto no_ray = std::count_if(rays.dirs.begin(), rays.dirs.end(),
+                                        [](const Eigen::Vector3f& r) { return std::isnan(r.z()); });
+      if (rig == Rig::kTiltedLensEdge) {
+        EXPECT_GT(no_ray, static_cast<std::ptrdiff_t>(rays.dirs.size() / 20)) << name;
+      } else {
+        EXPECT_EQ(no_ray, 0) << name;
+      }
       const cv::Mat a = Renderer(lean, cam, mount, o).renderRadiance(pose, 0);
       const cv::Mat b = Renderer(general, cam, mount, o).renderRadiance(pose, 0);
-      EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << (down ? "down" : "tilted") << (shadows ? ", shadows" : "");
-      // (The frame sees relief: not a constant image.)
+      EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << name << (shadows ? ", shadows" : "");
+      // (The frame sees relief: not a constant image; and a corner outside the lens is black.)
       cv::Scalar mean, sd;
       cv::meanStdDev(a, mean, sd);
-      EXPECT_GT(sd[0], 0.01);
+      EXPECT_GT(sd[0], 0.01) << name;
+      if (rig == Rig::kTiltedLensEdge) {
+        EXPECT_EQ(a.at<float>(a.rows - 1, 0), 0.f) << name;
+      }
     }
 }
 
