@@ -1,8 +1,10 @@
 // GroundRaster (rasterized visibility of a height field) against the ray march it stands in for.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -134,6 +136,77 @@ TEST(GroundRaster, FramesAreTheMarchsButForAFewPixels) {
   const int changed = cv::countNonZero(diff > 1e-6);
   EXPECT_LE(changed, 3) << changed << " pixels differ";
   EXPECT_EQ(cv::norm(a, c, cv::NORM_INF), 0.0);
+}
+
+// hits() four rays at a time (where the CPU can) gives hit()'s hits to the bit, and leaves the
+// same rays to the march, in the same order: under the downward rig and over several levels.
+TEST(GroundRaster, PacketHitsAreTheOneByOneHits) {
+  struct Case {
+    const char* material;
+    bool down;
+  };
+  for (const Case& c : {Case{"soil", true}, Case{"sugar_beet_weeds_uneven", true}, Case{"gravel", true},
+                        Case{"soil", false}}) {
+    auto scene = materialScene(c.material);
+    // The middle of seed 001's camera (its focal length), or the tilted one at half resolution.
+    Camera cam = monoCamera().scaled(320, 240);
+    if (c.down) {
+      cam = downCamera();
+      cam.width = 320;
+      cam.height = 240;
+      cam.cx = 159.5;
+      cam.cy = 119.5;
+    }
+    const SE3d T_ws = SE3d::fromYaw(0.4, {0.31, -0.17, 0.0}) * (c.down ? downMount() : monoMount());
+    GroundRasterOptions each_options, packet_options;
+    each_options.packets = false;
+    if (!c.down) each_options.max_vertices_per_sample = packet_options.max_vertices_per_sample = 8.0;
+    constexpr int ss = 2;
+    const Rays rays = raysOf(cam, ss);
+    const Eigen::Matrix3d R = T_ws.rotation();
+    GroundRaster each(each_options), packet(packet_options);
+    each.build(*scene->ground, cam, R, T_ws.translation(), rays.dirs.data(), rays.angle.data(), ss, scene->max_range_m);
+    packet.build(*scene->ground, cam, R, T_ws.translation(), rays.dirs.data(), rays.angle.data(), ss,
+                 scene->max_range_m);
+    if (!c.down) {
+      EXPECT_GE(packet.levelsDrawn(), 2u);
+    }
+    // The rays in chunks of 61 (not a multiple of four), some with an empty range.
+    constexpr int kChunk = 61;
+    long found = 0, left_total = 0;
+    for (std::size_t k0 = 0; k0 < rays.dirs.size(); k0 += kChunk) {
+      const int n = static_cast<int>(std::min<std::size_t>(kChunk, rays.dirs.size() - k0));
+      std::size_t samples[kChunk];
+      Eigen::Vector3d dirs[kChunk];
+      double angles[kChunk], t_ends[kChunk];
+      for (int i = 0; i < n; ++i) {
+        const std::size_t k = k0 + static_cast<std::size_t>(i);
+        samples[i] = k;
+        dirs[i] = R * rays.dirs[k].cast<double>();
+        angles[i] = static_cast<double>(rays.angle[k / (ss * ss)]) / std::sqrt(std::max(-dirs[i].z(), 1e-3));
+        t_ends[i] = i % 17 == 5 ? -1.0 : (i % 13 == 3 ? 0.3 : scene->max_range_m);
+      }
+      Terrain::Sampler::SurfaceHit a[kChunk], b[kChunk];
+      int left_a[kChunk], left_b[kChunk];
+      const int na = each.hits(samples, dirs, angles, t_ends, n, a, left_a);
+      const int nb = packet.hits(samples, dirs, angles, t_ends, n, b, left_b);
+      ASSERT_EQ(na, nb) << c.material << " at " << k0;
+      for (int i = 0; i < na; ++i) ASSERT_EQ(left_a[i], left_b[i]) << c.material << " at " << k0;
+      std::vector<bool> marched(static_cast<std::size_t>(n), false);
+      for (int i = 0; i < na; ++i) marched[static_cast<std::size_t>(left_a[i])] = true;
+      for (int i = 0; i < n; ++i) {
+        if (marched[static_cast<std::size_t>(i)]) continue;
+        ASSERT_EQ(std::memcmp(&a[i], &b[i], sizeof a[i]), 0)
+            << c.material << " ray " << k0 + static_cast<std::size_t>(i) << ": " << a[i].t << " against " << b[i].t;
+        if (a[i].t > 0.0) ++found;
+      }
+      left_total += na;
+    }
+    // Most rays found by the raster under the downward rig; many under the tilted one.
+    EXPECT_GT(found, static_cast<long>(rays.dirs.size() / (c.down ? 2 : 4))) << c.material;
+    std::printf("%-24s %s: %ld hits, %ld left to the march\n", c.material, c.down ? "down" : "tilted", found,
+                left_total);
+  }
 }
 
 TEST(GroundRaster, FlatGroundAndUnknownSamplesAreLeftToTheMarch) {

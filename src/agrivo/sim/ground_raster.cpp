@@ -10,7 +10,6 @@ namespace agrivo::sim {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr int kForward = 16;  // cells walked forward from the one found (GroundRaster::hit)
 constexpr std::int64_t kMargin = 4;      // cells around what the sparse rays see
 constexpr std::int64_t kMaxSide = 1 << 15;  // vertices along a grid's side (a cell is (i << 16) | j)
 
@@ -294,6 +293,13 @@ bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint
 
 int GroundRaster::hits(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
                        const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const {
+  if (options_.packets && Terrain::Sampler::packetMarchAvailable())
+    return hitPackets(samples, dirs, footprint_angles, t_ends, count, out, left);
+  return hitEach(samples, dirs, footprint_angles, t_ends, count, out, left);
+}
+
+int GroundRaster::hitEach(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
+                          const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const {
   int n_left = 0;
   for (int k = 0; k < count; ++k) {
     if (!(t_ends[k] > 0.0)) {

@@ -48,10 +48,17 @@ struct GroundRasterOptions {
   /// march: drawing one has a cost per frame besides its cells (its buffers, every ray's
   /// lookup), which a few rays do not repay.
   double min_fraction = 0.05;
+  /// hits() takes four rays at a time, in the lanes of vector operations, where the CPU can
+  /// (Terrain::Sampler::packetMarchAvailable): the same operations as hit() lane by lane, so the
+  /// same hits; false: one by one (for comparison).
+  bool packets = true;
 };
 
 class GroundRaster {
  public:
+  /// Cells hit() walks forward from the one the raster found, at most.
+  static constexpr int kForward = 16;
+
   explicit GroundRaster(GroundRasterOptions options = {}) : options_(options) {}
 
   /// The visibility of one frame. rays[k] (camera frame, unit; z = NaN: none) is sub-sample
@@ -94,6 +101,12 @@ class GroundRaster {
     double gx = 0.0, gy = 0.0;    // the camera centre in the grid's coordinates (vertex (i0, j0) at 0)
     double r_lo = 0.0, r_hi = 0.0;  // footprints / finest texel asking for this level: [r_lo, r_hi)
   };
+  /// hits() one ray at a time.
+  int hitEach(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
+              const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;
+  /// hits() four rays at a time (ground_raster_packets.cpp; x86-64 with AVX2, elsewhere hitEach).
+  int hitPackets(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
+                 const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;
   [[gnu::always_inline]] inline bool hitOne(std::size_t k, const Eigen::Vector3d& d_w, double footprint_angle,
                                             double t_end, Terrain::Sampler::SurfaceHit* out) const;
 

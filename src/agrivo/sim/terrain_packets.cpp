@@ -38,107 +38,15 @@ bool Terrain::Sampler::packetMarchAvailable() {
 #pragma GCC push_options
 #pragma GCC target("avx2")
 
+}  // namespace agrivo::sim
+
+#include "agrivo/sim/packet_math.h"
+
+namespace agrivo::sim {
 namespace {
 
-typedef double D4 __attribute__((vector_size(32)));
-typedef std::int64_t I4 __attribute__((vector_size(32)));
-typedef float F4 __attribute__((vector_size(16)));
-typedef std::int32_t J4 __attribute__((vector_size(16)));
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kBlock = Terrain::kBlock;
 static_assert((kBlock & (kBlock - 1)) == 0, "blocks of a power of two cells");
-
-inline D4 splat(double x) { return D4{x, x, x, x}; }
-inline I4 splatI(std::int64_t x) { return I4{x, x, x, x}; }
-typedef std::uint64_t U4 __attribute__((vector_size(32)));
-inline int movemask(I4 m) { return __builtin_ia32_movmskpd256((D4)m); }
-inline bool any(I4 m) { return movemask(m) != 0; }
-inline U4 splatU(std::uint64_t x) { return U4{x, x, x, x}; }
-// floor, lane by lane (exact).
-inline D4 floorv(D4 x) { return __builtin_ia32_roundpd256(x, 0x09); }  // _MM_FROUND_FLOOR | _MM_FROUND_NO_EXC
-// floorTexel (terrain.h) lane by lane: the same shift by 2^31, so the same cell.
-inline D4 floorTexelv(D4 g) {
-  const D4 offset = {2147483648.0, 2147483648.0, 2147483648.0, 2147483648.0};
-  return floorv(g + offset) - offset;
-}
-// std::min(a, b) and std::max(a, b), lane by lane (the same operand returned on ties).
-inline D4 vmin(D4 a, D4 b) { return b < a ? b : a; }
-inline D4 vmax(D4 a, D4 b) { return a < b ? b : a; }
-inline D4 vabs(D4 a) { return (D4)((I4)a & splatI(0x7FFFFFFFFFFFFFFF)); }
-inline D4 vcopysign(D4 mag, D4 sign) {
-  return (D4)(((I4)mag & splatI(0x7FFFFFFFFFFFFFFF)) | ((I4)sign & splatI(static_cast<std::int64_t>(0x8000000000000000ull))));
-}
-
-// firstBilinearRoot (bilinear_root.h) lane by lane: the same operations, the branches taken
-// as selects.
-inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
-  const D4 zero = splat(0.0), minus_one = splat(-1.0);
-  auto f = [&](D4 tau) { return f0 + tau * (f1 + tau * f2); };
-  D4 hi = len;
-  D4 f_hi = f(len);
-  const I4 above = ~(f_hi <= zero);
-  const D4 tv = -f1 / (splat(2.0) * f2);
-  const D4 f_v = f(tv);
-  const I4 dips = (f2 > zero) & (tv > zero) & (tv < len) & (f_v <= zero);
-  const I4 none = above & ~dips;
-  hi = above ? tv : hi;
-  f_hi = above ? f_v : f_hi;
-  const I4 quadratic = vabs(f2) * hi * hi > splat(1e-9) * (vabs(f0) + vabs(f_hi));
-  const D4 disc = vmax(zero, f1 * f1 - splat(4.0) * f2 * f0);
-  // (vsqrtpd: correctly rounded, as std::sqrt is, lane by lane; disc >= 0, so no errno path.)
-  const D4 root = __builtin_ia32_sqrtpd256(disc);
-  const D4 q = splat(-0.5) * (f1 + vcopysign(root, f1));
-  const D4 r1 = q / f2;
-  const D4 r2 = q != zero ? f0 / q : r1;
-  const D4 slack = splat(1e-9) * hi + splat(1e-15);
-  D4 best = splat(kInf);
-  best = (r1 >= -slack) & (r1 <= hi + slack) ? r1 : best;
-  best = (r2 >= -slack) & (r2 <= hi + slack) ? vmin(best, r2) : best;
-  // std::clamp(best, 0, hi)
-  const D4 clamped = best < zero ? zero : (hi < best ? hi : best);
-  D4 tau = quadratic & (best < splat(kInf)) ? clamped : minus_one;
-  tau = tau >= zero ? tau : f0 * hi / (f0 - f_hi);
-  return none ? minus_one : tau;
-}
-
-// out[k] = {t[k], dzdx[k], dzdy[k]} for the lanes k of `hit`, the others left as they are:
-// the four SurfaceHits (12 doubles) as three 4-vectors, each blended with what is there, so
-// with no branch per lane (a packet's lanes meet the surface in unpredictable orders).
-static_assert(sizeof(Terrain::Sampler::SurfaceHit) == 3 * sizeof(double), "a SurfaceHit is its three doubles");
-inline void storeHits(Terrain::Sampler::SurfaceHit* out, I4 hit, D4 t, D4 dzdx, D4 dzdy) {
-  // {t0 x0 y0 t1}, {x1 y1 t2 x2}, {y2 t3 x3 y3} (x: dzdx, y: dzdy) and the lanes they are of.
-  const D4 r0 = __builtin_shuffle(__builtin_shuffle(t, dzdx, I4{0, 4, 0, 1}), dzdy, I4{0, 1, 4, 3});
-  const D4 r1 = __builtin_shuffle(__builtin_shuffle(dzdx, dzdy, I4{1, 5, 1, 2}), t, I4{0, 1, 6, 3});
-  const D4 r2 = __builtin_shuffle(__builtin_shuffle(dzdy, dzdx, I4{2, 2, 7, 3}), t, I4{0, 7, 2, 3});
-  const I4 m0 = __builtin_shuffle(hit, I4{0, 0, 0, 1}), m1 = __builtin_shuffle(hit, I4{1, 1, 2, 2}),
-           m2 = __builtin_shuffle(hit, I4{2, 3, 3, 3});
-  char* p = reinterpret_cast<char*>(out);
-  D4 o0, o1, o2;
-  std::memcpy(&o0, p, sizeof o0);
-  std::memcpy(&o1, p + sizeof o0, sizeof o1);
-  std::memcpy(&o2, p + 2 * sizeof o0, sizeof o2);
-  o0 = m0 ? r0 : o0;
-  o1 = m1 ? r1 : o1;
-  o2 = m2 ? r2 : o2;
-  std::memcpy(p, &o0, sizeof o0);
-  std::memcpy(p + sizeof o0, &o1, sizeof o1);
-  std::memcpy(p + 2 * sizeof o0, &o2, sizeof o2);
-}
-
-// The x, y and z of four consecutive directions (12 doubles) as three 4-vectors, moved, not
-// computed.
-static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "a Vector3d is its three doubles");
-inline void loadDirs(const Eigen::Vector3d* d, D4* x, D4* y, D4* z) {
-  const char* p = reinterpret_cast<const char*>(d);
-  D4 a, b, c;  // {x0 y0 z0 x1}, {y1 z1 x2 y2}, {z2 x3 y3 z3}
-  std::memcpy(&a, p, sizeof a);
-  std::memcpy(&b, p + sizeof a, sizeof b);
-  std::memcpy(&c, p + 2 * sizeof a, sizeof c);
-  *x = __builtin_shuffle(__builtin_shuffle(a, b, I4{0, 3, 6, 0}), c, I4{0, 1, 2, 5});
-  *y = __builtin_shuffle(__builtin_shuffle(a, b, I4{1, 4, 7, 0}), c, I4{0, 1, 2, 6});
-  *z = __builtin_shuffle(__builtin_shuffle(a, b, I4{2, 5, 0, 0}), c, I4{0, 1, 4, 7});
-}
 
 // Four SurfaceHit()s ({t = -1, dzdx = 0, dzdy = 0} each) by three stores.
 inline void clearHits(Terrain::Sampler::SurfaceHit* out) {
