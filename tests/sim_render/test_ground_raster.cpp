@@ -138,8 +138,9 @@ TEST(GroundRaster, FramesAreTheMarchsButForAFewPixels) {
   EXPECT_EQ(cv::norm(a, c, cv::NORM_INF), 0.0);
 }
 
-// hits() four rays at a time (where the CPU can) gives hit()'s hits to the bit, and leaves the
-// same rays to the march, in the same order: under the downward rig and over several levels.
+// build() with its cells set up eight at a time (where the CPU can) finds the same cells as
+// one by one, and hits() four rays at a time gives hit()'s hits to the bit and leaves the same
+// rays to the march, in the same order: under the downward rig and over several levels.
 TEST(GroundRaster, PacketHitsAreTheOneByOneHits) {
   struct Case {
     const char* material;
@@ -171,6 +172,8 @@ TEST(GroundRaster, PacketHitsAreTheOneByOneHits) {
     if (!c.down) {
       EXPECT_GE(packet.levelsDrawn(), 2u);
     }
+    EXPECT_GT(packet.covered(), rays.dirs.size() / 4) << c.material;
+    EXPECT_TRUE(packet.sameCells(each)) << c.material;
     // The rays in chunks of 61 (not a multiple of four), some with an empty range.
     constexpr int kChunk = 61;
     long found = 0, left_total = 0;

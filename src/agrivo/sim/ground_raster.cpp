@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "agrivo/sim/bilinear_root.h"
+#include "agrivo/sim/raster_cells.h"
 
 namespace agrivo::sim {
 namespace {
@@ -202,13 +203,12 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     col_index[static_cast<std::size_t>(x)] = static_cast<std::size_t>((x / ss) * nss + x % ss);
   for (int y = 0; y < H2; ++y)
     row_index[static_cast<std::size_t>(y)] = static_cast<std::size_t>((y / ss) * W) * nss + static_cast<std::size_t>((y % ss) * ss);
-  constexpr float kEdge = -1e-4f;  // a sample on an edge shared by two triangles goes to both
   for (std::size_t gi = 0; gi < grids_.size(); ++gi) {
     const Grid& g = grids_[gi];
     const auto slot = static_cast<std::uint8_t>(gi);
     const auto nj = static_cast<std::size_t>(g.nj);
-    for (int ai = 0; ai + 1 < g.ni; ++ai)
-      for (int aj = 0; aj + 1 < g.nj; ++aj) {
+    // Cell (ai, aj)'s set-up into *cs; false: it covers no sub-sample.
+    auto setUp = [&](int ai, int aj, CellSetup* out) {
         // The cell's corners a (i, j), b (i + 1, j), c (i + 1, j + 1), d (i, j + 1), split along
         // the diagonal that puts both triangles on or above the bilinear surface: with the twist
         // k = h_a - h_b - h_d + h_c, the surface minus triangles abc, acd is -k w (1 - u) and
@@ -226,14 +226,14 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
         const float lo_y = std::min(std::min(ay, by), std::min(cy, dy)), hi_y = std::max(std::max(ay, by), std::max(cy, dy));
         // (Also false for a corner that did not project: NaN.)
         if (!(hi_x >= 0.f && lo_x <= static_cast<float>(W2 - 1) && hi_y >= 0.f && lo_y <= static_cast<float>(H2 - 1)))
-          continue;
+          return false;
         const float area1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
         const float area2 = (cx - ax) * (dy - ay) - (cy - ay) * (dx - ax);
         const bool ok1 = std::fabs(area1) > 1e-12f, ok2 = std::fabs(area2) > 1e-12f;
-        if (!ok1 && !ok2) continue;
+        if (!ok1 && !ok2) return false;
         const float i1 = ok1 ? 1.f / area1 : 0.f, i2 = ok2 ? 1.f / area2 : 0.f;
         // The samples (at integer coordinates) the weights below may accept: a point whose
-        // weights are all >= kEdge lies at most 2 |kEdge| of the triangle's extent outside
+        // weights are all >= kRasterEdge lies at most 2 |kRasterEdge| of the triangle's extent outside
         // its box, so the box widened by a little more than that holds every one of them.
         const float pad_x = 1e-3f * (1.f + (hi_x - lo_x)), pad_y = 1e-3f * (1.f + (hi_y - lo_y));
         // (Clamped to the image before the conversions, which then truncate non-negative
@@ -244,42 +244,65 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
         const int y0 = static_cast<int>(ly) + (static_cast<float>(static_cast<int>(ly)) < ly ? 1 : 0);
         const int x1 = static_cast<int>(std::min(hi_x + pad_x, static_cast<float>(W2 - 1)));
         const int y1 = static_cast<int>(std::min(hi_y + pad_y, static_cast<float>(H2 - 1)));
-        if (x0 > x1 || y0 > y1) continue;
-        const float wa = pw_[qp], wb = pw_[qq], wc = pw_[qr], wd = pw_[qs];
-        const auto id = static_cast<std::int32_t>((ai << 16) | aj);
+        if (x0 > x1 || y0 > y1) return false;
+        CellSetup& cs = *out;
+        cs.x0 = x0;
+        cs.x1 = x1;
+        cs.y0 = y0;
+        cs.y1 = y1;
+        cs.wa = pw_[qp];
+        cs.wb = pw_[qq];
+        cs.wc = pw_[qr];
+        cs.wd = pw_[qs];
+        cs.id = static_cast<std::int32_t>((ai << 16) | aj);
         // Barycentric weights, linear in the sample position: of p and q in pqr (the rest is
         // r's), of p and s in prs (the rest is r's); their steps along x ...
         // (A degenerate triangle has weights of -1 and steps of 0: no sample is in it.)
-        const float s1a = (by - cy) * i1, s1b = (cy - ay) * i1;
-        const float s2a = (cy - dy) * i2, s2d = (ay - cy) * i2;
+        cs.s1a = (by - cy) * i1;
+        cs.s1b = (cy - ay) * i1;
+        cs.s2a = (cy - dy) * i2;
+        cs.s2d = (ay - cy) * i2;
         // ... and along y; at the first column, first row.
-        const float t1a = (cx - bx) * i1, t1b = (ax - cx) * i1;
-        const float t2a = (dx - cx) * i2, t2d = (cx - ax) * i2;
+        cs.t1a = (cx - bx) * i1;
+        cs.t1b = (ax - cx) * i1;
+        cs.t2a = (dx - cx) * i2;
+        cs.t2d = (cx - ax) * i2;
         const auto fx = static_cast<float>(x0), fy0 = static_cast<float>(y0);
-        float r1a = ok1 ? ((bx - fx) * (cy - fy0) - (by - fy0) * (cx - fx)) * i1 : -1.f;
-        float r1b = ok1 ? ((cx - fx) * (ay - fy0) - (cy - fy0) * (ax - fx)) * i1 : -1.f;
-        float r2a = ok2 ? ((cx - fx) * (dy - fy0) - (cy - fy0) * (dx - fx)) * i2 : -1.f;
-        float r2d = ok2 ? ((ax - fx) * (cy - fy0) - (ay - fy0) * (cx - fx)) * i2 : -1.f;
-        for (int y = y0; y <= y1; ++y, r1a += t1a, r1b += t1b, r2a += t2a, r2d += t2d) {
-          float l1a = r1a, l1b = r1b, l2a = r2a, l2d = r2d;
-          const std::size_t row = row_index[static_cast<std::size_t>(y)];
-          for (int x = x0; x <= x1; ++x, l1a += s1a, l1b += s1b, l2a += s2a, l2d += s2d) {
-            float w;
-            if (l1a >= kEdge && l1b >= kEdge && 1.f - l1a - l1b >= kEdge)
-              w = wc + l1a * (wa - wc) + l1b * (wb - wc);
-            else if (l2a >= kEdge && l2d >= kEdge && 1.f - l2a - l2d >= kEdge)
-              w = wc + l2a * (wa - wc) + l2d * (wd - wc);
-            else
-              continue;
-            const std::size_t k = row + col_index[static_cast<std::size_t>(x)];
-            if (!(w > depth_[k])) continue;
-            depth_[k] = w;
-            cell_[k] = id;
-            if (!one_grid) level_[k] = slot;
-          }
+        cs.r1a = ok1 ? ((bx - fx) * (cy - fy0) - (by - fy0) * (cx - fx)) * i1 : -1.f;
+        cs.r1b = ok1 ? ((cx - fx) * (ay - fy0) - (cy - fy0) * (ax - fx)) * i1 : -1.f;
+        cs.r2a = ok2 ? ((cx - fx) * (dy - fy0) - (cy - fy0) * (dx - fx)) * i2 : -1.f;
+        cs.r2d = ok2 ? ((ax - fx) * (cy - fy0) - (ay - fy0) * (cx - fx)) * i2 : -1.f;
+        return true;
+    };
+    // Row by row, in order (the nearest cell wins; of two as near, the first drawn): eight
+    // cells' set-ups at a time where the CPU can (setUpCells), the rest one by one.
+    const bool eight = options_.packets && Terrain::Sampler::packetMarchAvailable();
+    std::uint8_t* levels_drawn = one_grid ? nullptr : level_.data();
+    CellSetup cs[8];
+    for (int ai = 0; ai + 1 < g.ni; ++ai)
+      for (int aj = 0; aj + 1 < g.nj;) {
+        if (eight && aj + 8 < g.nj) {
+          const unsigned drawn = setUpCells(g, ai, aj, W2, H2, cs);
+          for (int l = 0; l < 8; ++l)
+            if (drawn >> l & 1u) drawCell(cs[l], row_index.data(), col_index.data(), depth_.data(), cell_.data(), levels_drawn, slot);
+          aj += 8;
+          continue;
         }
+        if (setUp(ai, aj, &cs[0]))
+          drawCell(cs[0], row_index.data(), col_index.data(), depth_.data(), cell_.data(), levels_drawn, slot);
+        ++aj;
       }
   }
+}
+
+bool GroundRaster::sameCells(const GroundRaster& other) const {
+  if (depth_.size() != other.depth_.size() || grids_.size() != other.grids_.size()) return false;
+  for (std::size_t k = 0; k < depth_.size(); ++k) {
+    if (depth_[k] != other.depth_[k]) return false;
+    if (!(depth_[k] > 0.f)) continue;
+    if (cell_[k] != other.cell_[k] || (grids_.size() > 1 && level_[k] != other.level_[k])) return false;
+  }
+  return true;
 }
 
 std::size_t GroundRaster::covered() const {

@@ -33,6 +33,8 @@
 
 namespace agrivo::sim {
 
+struct CellSetup;  // raster_cells.h
+
 struct GroundRasterOptions {
   /// Split each cell along the diagonal that keeps its two triangles on or above its bilinear
   /// surface (what makes the first crossing lie in the cell found or after it); false: always
@@ -48,9 +50,10 @@ struct GroundRasterOptions {
   /// march: drawing one has a cost per frame besides its cells (its buffers, every ray's
   /// lookup), which a few rays do not repay.
   double min_fraction = 0.05;
-  /// hits() takes four rays at a time, in the lanes of vector operations, where the CPU can
-  /// (Terrain::Sampler::packetMarchAvailable): the same operations as hit() lane by lane, so the
-  /// same hits; false: one by one (for comparison).
+  /// hits() takes four rays at a time, and build() sets up eight cells at a time, in the lanes
+  /// of vector operations, where the CPU can (Terrain::Sampler::packetMarchAvailable): the same
+  /// operations as one by one, lane by lane, so the same cells and hits; false: one by one (for
+  /// comparison).
   bool packets = true;
 };
 
@@ -90,6 +93,9 @@ class GroundRaster {
   std::size_t levelsDrawn() const { return grids_.size(); }
   /// Whether build() found a cell for sub-sample k (hit() may still leave it to the march).
   bool hasCell(std::size_t k) const { return k < depth_.size() && depth_[k] > 0.f; }
+  /// Whether another build found the same cell, at the same depth, for every sub-sample (for
+  /// tests).
+  bool sameCells(const GroundRaster& other) const;
 
  private:
   struct Grid {
@@ -107,6 +113,11 @@ class GroundRaster {
   /// hits() four rays at a time (ground_raster_packets.cpp; x86-64 with AVX2, elsewhere hitEach).
   int hitPackets(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
                  const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;
+  /// The set-ups of the eight cells (ai, aj .. aj + 7) of grid g, all inside it, for drawing
+  /// into a frame of W2 x H2 sub-samples (build(), step 3; ground_raster_packets.cpp, x86-64
+  /// with AVX2): bit l of the result says whether cell aj + l covers a sub-sample, and out[l] is
+  /// then its set-up, the same as build()'s one by one.
+  unsigned setUpCells(const Grid& g, int ai, int aj, int W2, int H2, CellSetup* out) const;
   [[gnu::always_inline]] inline bool hitOne(std::size_t k, const Eigen::Vector3d& d_w, double footprint_angle,
                                             double t_end, Terrain::Sampler::SurfaceHit* out) const;
 
