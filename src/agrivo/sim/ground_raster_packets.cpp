@@ -137,27 +137,17 @@ int GroundRaster::hitPackets(const std::size_t* samples, const Eigen::Vector3d* 
         // The cell's corners (a lane not walking reads its ray's first cell, in its grid).
         const D4 at = gbase + (live ? fi : ai) * gnj + (live ? fj : aj);
         F4 v00, v10, v01, v11;
-        for (int l = 0; l < 4; ++l) {
-          const float* p = heights + static_cast<std::size_t>(at[l]);
-          const auto nj = static_cast<std::size_t>(gnj[l]);
-          v00[l] = p[0];
-          v10[l] = p[nj];
-          v01[l] = p[1];
-          v11[l] = p[nj + 1];
-        }
-        const F4 m0 = v00 < v10 ? v10 : v00, m1 = v01 < v11 ? v11 : v01;
-        const D4 cmax = __builtin_convertvector(m0 < m1 ? m1 : m0, D4);
-        const I4 above = splat(oz) + t_out * dz > cmax;
-        const D4 a00 = __builtin_convertvector(v00, D4), a10 = __builtin_convertvector(v10, D4),
-                 a01 = __builtin_convertvector(v01, D4), a11 = __builtin_convertvector(v11, D4);
+        const float* const corner[4] = {heights + static_cast<std::size_t>(at[0]), heights + static_cast<std::size_t>(at[1]),
+                                        heights + static_cast<std::size_t>(at[2]), heights + static_cast<std::size_t>(at[3])};
+        const std::size_t strides[4] = {static_cast<std::size_t>(gnj[0]), static_cast<std::size_t>(gnj[1]),
+                                        static_cast<std::size_t>(gnj[2]), static_cast<std::size_t>(gnj[3])};
+        cellCorners(corner, strides, &v00, &v10, &v01, &v11);
+        const I4 above = splat(oz) + t_out * dz > cellMax(v00, v10, v01, v11);
         const D4 c_ua = gx + t_in * du - fi;
         const D4 c_wa = gy + t_in * dw - fj;
-        const D4 c_e10 = a10 - a00, c_e01 = a01 - a00;
-        const D4 c_kk = a00 - a10 - a01 + a11;
-        const D4 f0 = oz + t_in * dz - (a00 + c_e10 * c_ua + c_e01 * c_wa + c_kk * c_ua * c_wa);
-        const D4 f1 = dz - (c_e10 + c_kk * c_wa) * du - (c_e01 + c_kk * c_ua) * dw;
-        const D4 f2 = -c_kk * du * dw;
-        const D4 root = firstBilinearRoots(f0, f1, f2, t_out - t_in);
+        const CellCrossing x = cellCrossing(v00, v10, v01, v11, c_ua, c_wa, oz + t_in * dz, dz, du, dw);
+        const D4 c_e10 = x.e10, c_e01 = x.e01, c_kk = x.kk, f0 = x.f0;
+        const D4 root = firstBilinearRoots(f0, x.f1, x.f2, t_out - t_in);
         const D4 c_tau = above ? splat(-2.0) : (f0 <= zero ? zero : root);
         const I4 hit = live & (c_tau >= zero);
         tau = hit ? c_tau : tau;

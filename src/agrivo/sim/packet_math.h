@@ -74,6 +74,43 @@ inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
   return none ? minus_one : tau;
 }
 
+// The corner heights of four lanes' bilinear cells: lane l's cell has its corner (i, j) at c[l]
+// and the next column (i + 1) stride[l] floats on.
+inline void cellCorners(const float* const c[4], const std::size_t stride[4], F4* v00, F4* v10, F4* v01, F4* v11) {
+  for (int l = 0; l < 4; ++l) {
+    (*v00)[l] = c[l][0];
+    (*v10)[l] = c[l][stride[l]];
+    (*v01)[l] = c[l][1];
+    (*v11)[l] = c[l][stride[l] + 1];
+  }
+}
+
+// The highest of each lane's four corners (std::max of the pairs, then of the two), as a double.
+inline D4 cellMax(F4 v00, F4 v10, F4 v01, F4 v11) {
+  const F4 m0 = v00 < v10 ? v10 : v00, m1 = v01 < v11 ? v11 : v01;
+  return __builtin_convertvector(m0 < m1 ? m1 : m0, D4);
+}
+
+// A ray's height above each lane's bilinear cell, f0 + f1 tau + f2 tau^2 tau on from where it
+// enters the cell at (ua, wa) (in texels from its corner (i, j)) at height z, moving (du, dw)
+// texels and dz metres a unit of tau; and the cell's slopes e10, e01 and twist kk (m a texel),
+// from which the surface's gradient at the crossing follows.
+struct CellCrossing {
+  D4 e10, e01, kk, f0, f1, f2;
+};
+inline CellCrossing cellCrossing(F4 v00, F4 v10, F4 v01, F4 v11, D4 ua, D4 wa, D4 z, D4 dz, D4 du, D4 dw) {
+  const D4 a00 = __builtin_convertvector(v00, D4), a10 = __builtin_convertvector(v10, D4),
+           a01 = __builtin_convertvector(v01, D4), a11 = __builtin_convertvector(v11, D4);
+  CellCrossing c;
+  c.e10 = a10 - a00;
+  c.e01 = a01 - a00;
+  c.kk = a00 - a10 - a01 + a11;
+  c.f0 = z - (a00 + c.e10 * ua + c.e01 * wa + c.kk * ua * wa);
+  c.f1 = dz - (c.e10 + c.kk * wa) * du - (c.e01 + c.kk * ua) * dw;
+  c.f2 = -c.kk * du * dw;
+  return c;
+}
+
 // out[k] = {t[k], dzdx[k], dzdy[k]} for the lanes k of `hit`, the others left as they are:
 // the four SurfaceHits (12 doubles) as three 4-vectors, each blended with what is there, so
 // with no branch per lane (a packet's lanes meet the surface in unpredictable orders).

@@ -151,28 +151,18 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
     const D4 tb = vmin(vmin(q.tx, q.ty), q.t_leave);
     const J4 idx = __builtin_convertvector(cells ? q.ci * stride_d + q.cj : zero, J4);
     F4 v00, v10, v01, v11;
-    for (int k = 0; k < 4; ++k) {
-      const float* c = q.h + idx[k];
-      v00[k] = c[0];
-      v10[k] = c[stride];
-      v01[k] = c[1];
-      v11[k] = c[stride + 1];
-    }
-    const F4 m0 = v00 < v10 ? v10 : v00, m1 = v01 < v11 ? v11 : v01;
-    const D4 cmax = __builtin_convertvector(m0 < m1 ? m1 : m0, D4);
-    const I4 below = cells & (splat(oz) + tb * q.dz <= cmax);
+    const float* const corner[4] = {q.h + idx[0], q.h + idx[1], q.h + idx[2], q.h + idx[3]};
+    const std::size_t strides[4] = {static_cast<std::size_t>(stride), static_cast<std::size_t>(stride),
+                                    static_cast<std::size_t>(stride), static_cast<std::size_t>(stride)};
+    cellCorners(corner, strides, &v00, &v10, &v01, &v11);
+    const I4 below = cells & (splat(oz) + tb * q.dz <= cellMax(v00, v10, v01, v11));
     I4 hit = below & ~below;
     if (any(below)) {
-      const D4 a00 = __builtin_convertvector(v00, D4), a10 = __builtin_convertvector(v10, D4),
-               a01 = __builtin_convertvector(v01, D4), a11 = __builtin_convertvector(v11, D4);
       const D4 ua = q.px0 + q.ta * q.du - q.ci;
       const D4 wa = q.py0 + q.ta * q.dw - q.cj;
-      const D4 e10 = a10 - a00, e01 = a01 - a00;
-      const D4 kk = a00 - a10 - a01 + a11;
-      const D4 f0 = oz + q.ta * q.dz - (a00 + e10 * ua + e01 * wa + kk * ua * wa);
-      const D4 f1 = q.dz - (e10 + kk * wa) * q.du - (e01 + kk * ua) * q.dw;
-      const D4 f2 = -kk * q.du * q.dw;
-      const D4 root = firstBilinearRoots(f0, f1, f2, vmax(tb - q.ta, zero));
+      const CellCrossing x = cellCrossing(v00, v10, v01, v11, ua, wa, oz + q.ta * q.dz, q.dz, q.du, q.dw);
+      const D4 e10 = x.e10, e01 = x.e01, kk = x.kk, f0 = x.f0;
+      const D4 root = firstBilinearRoots(f0, x.f1, x.f2, vmax(tb - q.ta, zero));
       const D4 tau = f0 <= zero ? zero : root;
       hit = below & (tau >= zero);
       if (any(hit)) {
