@@ -207,72 +207,72 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     const Grid& g = grids_[gi];
     const auto slot = static_cast<std::uint8_t>(gi);
     const auto nj = static_cast<std::size_t>(g.nj);
-    // Cell (ai, aj)'s set-up into *cs; false: it covers no sub-sample.
+    // Cell (ai, aj)'s set-up into *out; false: it covers no sub-sample.
     auto setUp = [&](int ai, int aj, CellSetup* out) {
-        // The cell's corners a (i, j), b (i + 1, j), c (i + 1, j + 1), d (i, j + 1), split along
-        // the diagonal that puts both triangles on or above the bilinear surface: with the twist
-        // k = h_a - h_b - h_d + h_c, the surface minus triangles abc, acd is -k w (1 - u) and
-        // -k u (1 - w) (u, w: the position in the cell), minus abd, bcd it is k u w and
-        // k (1 - u) (1 - w). So a ray meets a cell's triangles before its surface (see hit()).
-        const std::size_t q00 = g.base + static_cast<std::size_t>(ai) * nj + static_cast<std::size_t>(aj);
-        const bool along_ac = !options_.conservative_diagonal || (static_cast<double>(heights_[q00]) - static_cast<double>(heights_[q00 + nj])) -
-                                  (static_cast<double>(heights_[q00 + 1]) - static_cast<double>(heights_[q00 + nj + 1])) >= 0.0;
-        // Triangles (p, q, r) and (p, r, s) in the order a b c d (along ac) or b c d a (along bd).
-        const std::size_t qp = along_ac ? q00 : q00 + nj, qq = along_ac ? q00 + nj : q00 + nj + 1;
-        const std::size_t qr = along_ac ? q00 + nj + 1 : q00 + 1, qs = along_ac ? q00 + 1 : q00;
-        const float ax = pu_[qp], ay = pv_[qp], bx = pu_[qq], by = pv_[qq];
-        const float cx = pu_[qr], cy = pv_[qr], dx = pu_[qs], dy = pv_[qs];
-        const float lo_x = std::min(std::min(ax, bx), std::min(cx, dx)), hi_x = std::max(std::max(ax, bx), std::max(cx, dx));
-        const float lo_y = std::min(std::min(ay, by), std::min(cy, dy)), hi_y = std::max(std::max(ay, by), std::max(cy, dy));
-        // (Also false for a corner that did not project: NaN.)
-        if (!(hi_x >= 0.f && lo_x <= static_cast<float>(W2 - 1) && hi_y >= 0.f && lo_y <= static_cast<float>(H2 - 1)))
-          return false;
-        const float area1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
-        const float area2 = (cx - ax) * (dy - ay) - (cy - ay) * (dx - ax);
-        const bool ok1 = std::fabs(area1) > 1e-12f, ok2 = std::fabs(area2) > 1e-12f;
-        if (!ok1 && !ok2) return false;
-        const float i1 = ok1 ? 1.f / area1 : 0.f, i2 = ok2 ? 1.f / area2 : 0.f;
-        // The samples (at integer coordinates) the weights below may accept: a point whose
-        // weights are all >= kRasterEdge lies at most 2 |kRasterEdge| of the triangle's extent outside
-        // its box, so the box widened by a little more than that holds every one of them.
-        const float pad_x = 1e-3f * (1.f + (hi_x - lo_x)), pad_y = 1e-3f * (1.f + (hi_y - lo_y));
-        // (Clamped to the image before the conversions, which then truncate non-negative
-        // values: the floor, and the ceiling by one comparison; std::floor and std::ceil are
-        // calls without SSE4.1.)
-        const float lx = std::max(0.f, lo_x - pad_x), ly = std::max(0.f, lo_y - pad_y);
-        const int x0 = static_cast<int>(lx) + (static_cast<float>(static_cast<int>(lx)) < lx ? 1 : 0);
-        const int y0 = static_cast<int>(ly) + (static_cast<float>(static_cast<int>(ly)) < ly ? 1 : 0);
-        const int x1 = static_cast<int>(std::min(hi_x + pad_x, static_cast<float>(W2 - 1)));
-        const int y1 = static_cast<int>(std::min(hi_y + pad_y, static_cast<float>(H2 - 1)));
-        if (x0 > x1 || y0 > y1) return false;
-        CellSetup& cs = *out;
-        cs.x0 = x0;
-        cs.x1 = x1;
-        cs.y0 = y0;
-        cs.y1 = y1;
-        cs.wa = pw_[qp];
-        cs.wb = pw_[qq];
-        cs.wc = pw_[qr];
-        cs.wd = pw_[qs];
-        cs.id = static_cast<std::int32_t>((ai << 16) | aj);
-        // Barycentric weights, linear in the sample position: of p and q in pqr (the rest is
-        // r's), of p and s in prs (the rest is r's); their steps along x ...
-        // (A degenerate triangle has weights of -1 and steps of 0: no sample is in it.)
-        cs.s1a = (by - cy) * i1;
-        cs.s1b = (cy - ay) * i1;
-        cs.s2a = (cy - dy) * i2;
-        cs.s2d = (ay - cy) * i2;
-        // ... and along y; at the first column, first row.
-        cs.t1a = (cx - bx) * i1;
-        cs.t1b = (ax - cx) * i1;
-        cs.t2a = (dx - cx) * i2;
-        cs.t2d = (cx - ax) * i2;
-        const auto fx = static_cast<float>(x0), fy0 = static_cast<float>(y0);
-        cs.r1a = ok1 ? ((bx - fx) * (cy - fy0) - (by - fy0) * (cx - fx)) * i1 : -1.f;
-        cs.r1b = ok1 ? ((cx - fx) * (ay - fy0) - (cy - fy0) * (ax - fx)) * i1 : -1.f;
-        cs.r2a = ok2 ? ((cx - fx) * (dy - fy0) - (cy - fy0) * (dx - fx)) * i2 : -1.f;
-        cs.r2d = ok2 ? ((ax - fx) * (cy - fy0) - (ay - fy0) * (cx - fx)) * i2 : -1.f;
-        return true;
+      // The cell's corners a (i, j), b (i + 1, j), c (i + 1, j + 1), d (i, j + 1), split along
+      // the diagonal that puts both triangles on or above the bilinear surface: with the twist
+      // k = h_a - h_b - h_d + h_c, the surface minus triangles abc, acd is -k w (1 - u) and
+      // -k u (1 - w) (u, w: the position in the cell), minus abd, bcd it is k u w and
+      // k (1 - u) (1 - w). So a ray meets a cell's triangles before its surface (see hit()).
+      const std::size_t q00 = g.base + static_cast<std::size_t>(ai) * nj + static_cast<std::size_t>(aj);
+      const bool along_ac = !options_.conservative_diagonal || (static_cast<double>(heights_[q00]) - static_cast<double>(heights_[q00 + nj])) -
+                                (static_cast<double>(heights_[q00 + 1]) - static_cast<double>(heights_[q00 + nj + 1])) >= 0.0;
+      // Triangles (p, q, r) and (p, r, s) in the order a b c d (along ac) or b c d a (along bd).
+      const std::size_t qp = along_ac ? q00 : q00 + nj, qq = along_ac ? q00 + nj : q00 + nj + 1;
+      const std::size_t qr = along_ac ? q00 + nj + 1 : q00 + 1, qs = along_ac ? q00 + 1 : q00;
+      const float ax = pu_[qp], ay = pv_[qp], bx = pu_[qq], by = pv_[qq];
+      const float cx = pu_[qr], cy = pv_[qr], dx = pu_[qs], dy = pv_[qs];
+      const float lo_x = std::min(std::min(ax, bx), std::min(cx, dx)), hi_x = std::max(std::max(ax, bx), std::max(cx, dx));
+      const float lo_y = std::min(std::min(ay, by), std::min(cy, dy)), hi_y = std::max(std::max(ay, by), std::max(cy, dy));
+      // (Also false for a corner that did not project: NaN.)
+      if (!(hi_x >= 0.f && lo_x <= static_cast<float>(W2 - 1) && hi_y >= 0.f && lo_y <= static_cast<float>(H2 - 1)))
+        return false;
+      const float area1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+      const float area2 = (cx - ax) * (dy - ay) - (cy - ay) * (dx - ax);
+      const bool ok1 = std::fabs(area1) > 1e-12f, ok2 = std::fabs(area2) > 1e-12f;
+      if (!ok1 && !ok2) return false;
+      const float i1 = ok1 ? 1.f / area1 : 0.f, i2 = ok2 ? 1.f / area2 : 0.f;
+      // The samples (at integer coordinates) the weights below may accept: a point whose
+      // weights are all >= kRasterEdge lies at most 2 |kRasterEdge| of the triangle's extent outside
+      // its box, so the box widened by a little more than that holds every one of them.
+      const float pad_x = 1e-3f * (1.f + (hi_x - lo_x)), pad_y = 1e-3f * (1.f + (hi_y - lo_y));
+      // (Clamped to the image before the conversions, which then truncate non-negative
+      // values: the floor, and the ceiling by one comparison; std::floor and std::ceil are
+      // calls without SSE4.1.)
+      const float lx = std::max(0.f, lo_x - pad_x), ly = std::max(0.f, lo_y - pad_y);
+      const int x0 = static_cast<int>(lx) + (static_cast<float>(static_cast<int>(lx)) < lx ? 1 : 0);
+      const int y0 = static_cast<int>(ly) + (static_cast<float>(static_cast<int>(ly)) < ly ? 1 : 0);
+      const int x1 = static_cast<int>(std::min(hi_x + pad_x, static_cast<float>(W2 - 1)));
+      const int y1 = static_cast<int>(std::min(hi_y + pad_y, static_cast<float>(H2 - 1)));
+      if (x0 > x1 || y0 > y1) return false;
+      CellSetup& cs = *out;
+      cs.x0 = x0;
+      cs.x1 = x1;
+      cs.y0 = y0;
+      cs.y1 = y1;
+      cs.wa = pw_[qp];
+      cs.wb = pw_[qq];
+      cs.wc = pw_[qr];
+      cs.wd = pw_[qs];
+      cs.id = static_cast<std::int32_t>((ai << 16) | aj);
+      // Barycentric weights, linear in the sample position: of p and q in pqr (the rest is
+      // r's), of p and s in prs (the rest is r's); their steps along x ...
+      // (A degenerate triangle has weights of -1 and steps of 0: no sample is in it.)
+      cs.s1a = (by - cy) * i1;
+      cs.s1b = (cy - ay) * i1;
+      cs.s2a = (cy - dy) * i2;
+      cs.s2d = (ay - cy) * i2;
+      // ... and along y; at the first column, first row.
+      cs.t1a = (cx - bx) * i1;
+      cs.t1b = (ax - cx) * i1;
+      cs.t2a = (dx - cx) * i2;
+      cs.t2d = (cx - ax) * i2;
+      const auto fx = static_cast<float>(x0), fy0 = static_cast<float>(y0);
+      cs.r1a = ok1 ? ((bx - fx) * (cy - fy0) - (by - fy0) * (cx - fx)) * i1 : -1.f;
+      cs.r1b = ok1 ? ((cx - fx) * (ay - fy0) - (cy - fy0) * (ax - fx)) * i1 : -1.f;
+      cs.r2a = ok2 ? ((cx - fx) * (dy - fy0) - (cy - fy0) * (dx - fx)) * i2 : -1.f;
+      cs.r2d = ok2 ? ((ax - fx) * (cy - fy0) - (ay - fy0) * (cx - fx)) * i2 : -1.f;
+      return true;
     };
     // Row by row, in order (the nearest cell wins; of two as near, the first drawn): eight
     // cells' set-ups at a time where the CPU can (setUpCells), the rest one by one.

@@ -20,6 +20,9 @@
 //     crosses (the same quadratic per cell as the march), where the ray's footprint asks for
 //     the cell's level all along it. A ray with no cell, another level, no crossing within a
 //     few cells, or one that enters a cell below its surface (rounding) is left to the march.
+// On x86-64 CPUs with AVX2, step 2's cells are set up eight at a time and step 3's rays taken
+// four at a time, in the lanes of vector operations doing the one-by-one operations in their
+// order (ground_raster_packets.cpp): the same cells and hits (GroundRasterOptions::packets).
 // The hits are the march's: on the downward rig over soil, sugar beet, grass, weeds and
 // gravel, 0-2 sub-samples in 300,000 differ (tests/sim_render/test_ground_raster.cpp), and
 // no pixel of a frame by 1e-6 (docs/simulator.md, "Visibility by rasterization").

@@ -1,6 +1,6 @@
-// GroundRaster's vector lanes. hits() four rays at a time: the rays whose cell the raster found are taken in
-// groups of four, and hitOne's operations (the check of the footprint's level, the 2D DDA from
-// the cell found, each cell's maximum and quadratic, the checks that leave a ray to the march)
+// GroundRaster's vector lanes. hits() four rays at a time: the rays whose cell the raster found are
+// taken in groups of four, and hitOne's operations (the check of the footprint's level, the 2D DDA
+// from the cell found, each cell's maximum and quadratic, the checks that leave a ray to the march)
 // are done in the lanes of 4-vectors of doubles (AVX2, on x86-64 CPUs that have it), on the
 // same values and in the same order, so the hits are hitOne's to the bit. A lane whose ray is
 // done (found, or left to the march) idles until the group's last one is. And build()'s cells
@@ -31,8 +31,9 @@ namespace agrivo::sim {
 
 namespace agrivo::sim {
 
-int GroundRaster::hitPackets(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
-                             const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const {
+int GroundRaster::hitPackets(const std::size_t* samples, const Eigen::Vector3d* dirs,
+                             const double* footprint_angles, const double* t_ends, int count,
+                             Terrain::Sampler::SurfaceHit* out, int* left) const {
   constexpr int kChunk = 64;
   const D4 zero = splat(0.0), one = splat(1.0), inf = splat(kInf), minus_inf = splat(-kInf);
   const double oz = o_.z();
@@ -107,7 +108,8 @@ int GroundRaster::hitPackets(const std::size_t* samples, const Eigen::Vector3d* 
           live[l] = l < lanes ? -1 : 0;
         }
       }
-      // hitOne's set-up, lane by lane (std::max(a, b) is a < b ? b : a, std::min(a, b) b < a ? b : a).
+      // hitOne's set-up, lane by lane (std::max(a, b) is a < b ? b : a, std::min(a, b) b < a ? b :
+      // a).
       const D4 inv_dz = one / dz;
       const D4 t_top_raw = (splat(max_h_) - oz) * inv_dz;
       const D4 t_top = zero < t_top_raw ? t_top_raw : zero;
@@ -137,15 +139,18 @@ int GroundRaster::hitPackets(const std::size_t* samples, const Eigen::Vector3d* 
         // The cell's corners (a lane not walking reads its ray's first cell, in its grid).
         const D4 at = gbase + (live ? fi : ai) * gnj + (live ? fj : aj);
         F4 v00, v10, v01, v11;
-        const float* const corner[4] = {heights + static_cast<std::size_t>(at[0]), heights + static_cast<std::size_t>(at[1]),
-                                        heights + static_cast<std::size_t>(at[2]), heights + static_cast<std::size_t>(at[3])};
-        const std::size_t strides[4] = {static_cast<std::size_t>(gnj[0]), static_cast<std::size_t>(gnj[1]),
-                                        static_cast<std::size_t>(gnj[2]), static_cast<std::size_t>(gnj[3])};
+        const float* const corner[4] = {
+            heights + static_cast<std::size_t>(at[0]), heights + static_cast<std::size_t>(at[1]),
+            heights + static_cast<std::size_t>(at[2]), heights + static_cast<std::size_t>(at[3])};
+        const std::size_t strides[4] = {
+            static_cast<std::size_t>(gnj[0]), static_cast<std::size_t>(gnj[1]),
+            static_cast<std::size_t>(gnj[2]), static_cast<std::size_t>(gnj[3])};
         cellCorners(corner, strides, &v00, &v10, &v01, &v11);
         const I4 above = splat(oz) + t_out * dz > cellMax(v00, v10, v01, v11);
         const D4 c_ua = gx + t_in * du - fi;
         const D4 c_wa = gy + t_in * dw - fj;
-        const CellCrossing x = cellCrossing(v00, v10, v01, v11, c_ua, c_wa, oz + t_in * dz, dz, du, dw);
+        const CellCrossing x =
+            cellCrossing(v00, v10, v01, v11, c_ua, c_wa, oz + t_in * dz, dz, du, dw);
         const D4 c_e10 = x.e10, c_e01 = x.e01, c_kk = x.kk, f0 = x.f0;
         const D4 root = firstBilinearRoots(f0, x.f1, x.f2, t_out - t_in);
         const D4 c_tau = above ? splat(-2.0) : (f0 <= zero ? zero : root);
@@ -166,7 +171,8 @@ int GroundRaster::hitPackets(const std::size_t* samples, const Eigen::Vector3d* 
         fx_exit = move_x ? fx_exit + step_x : fx_exit;
         fj = move_y ? fj + sy : fj;
         fy_exit = move_y ? fy_exit + step_y : fy_exit;
-        live &= (fi >= zero) & (fj >= zero) & (fi + one < gni) & (fj + one < gnj);  // off the grid: march it
+        live &= (fi >= zero) & (fj >= zero) & (fi + one < gni) &
+                (fj + one < gnj);  // off the grid: march it
         const D4 next_exit = fy_exit < fx_exit ? fy_exit : fx_exit;
         const D4 next_out = next_exit < t_bot ? next_exit : t_bot;
         t_in = live ? t_out : t_in;
@@ -215,7 +221,8 @@ inline F8 vmin8(F8 a, F8 b) { return b < a ? b : a; }
 inline F8 vmax8(F8 a, F8 b) { return a < b ? b : a; }
 }  // namespace
 
-unsigned GroundRaster::setUpCells(const Grid& g, int ai, int aj, int W2, int H2, CellSetup* out) const {
+unsigned GroundRaster::setUpCells(const Grid& g, int ai, int aj, int W2, int H2,
+                                  CellSetup* out) const {
   const auto nj = static_cast<std::size_t>(g.nj);
   const std::size_t q00 = g.base + static_cast<std::size_t>(ai) * nj + static_cast<std::size_t>(aj);
   // The corners of cells aj .. aj + 7: (i, j) at q00 + l, (i + 1, j) at q00 + nj + l, (i + 1,
@@ -255,11 +262,14 @@ unsigned GroundRaster::setUpCells(const Grid& g, int ai, int aj, int W2, int H2,
   J8 draw = (hi_x >= zero) & (lo_x <= last_x) & (hi_y >= zero) & (lo_y <= last_y);
   const F8 area1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
   const F8 area2 = (cx - ax) * (dy - ay) - (cy - ay) * (dx - ax);
-  const J8 abs_mask = {0x7FFFFFFF, 0x7FFFFFFF, 0x7FFFFFFF, 0x7FFFFFFF, 0x7FFFFFFF, 0x7FFFFFFF, 0x7FFFFFFF, 0x7FFFFFFF};
-  const J8 ok1 = (F8)((J8)area1 & abs_mask) > splat8(1e-12f), ok2 = (F8)((J8)area2 & abs_mask) > splat8(1e-12f);
+  const J8 abs_mask = {0x7FFFFFFF, 0x7FFFFFFF, 0x7FFFFFFF, 0x7FFFFFFF,
+                       0x7FFFFFFF, 0x7FFFFFFF, 0x7FFFFFFF, 0x7FFFFFFF};
+  const J8 ok1 = (F8)((J8)area1 & abs_mask) > splat8(1e-12f),
+           ok2 = (F8)((J8)area2 & abs_mask) > splat8(1e-12f);
   draw &= ok1 | ok2;
   const F8 i1 = ok1 ? one / area1 : zero, i2 = ok2 ? one / area2 : zero;
-  const F8 pad_x = splat8(1e-3f) * (one + (hi_x - lo_x)), pad_y = splat8(1e-3f) * (one + (hi_y - lo_y));
+  const F8 pad_x = splat8(1e-3f) * (one + (hi_x - lo_x)),
+           pad_y = splat8(1e-3f) * (one + (hi_y - lo_y));
   const F8 lx_raw = lo_x - pad_x, ly_raw = lo_y - pad_y;
   const F8 lx = zero < lx_raw ? lx_raw : zero, ly = zero < ly_raw ? ly_raw : zero;
   // (The lanes not drawn may hold NaN here: their conversions are not used.)
@@ -314,8 +324,9 @@ unsigned GroundRaster::setUpCells(const Grid& g, int ai, int aj, int W2, int H2,
 
 unsigned GroundRaster::setUpCells(const Grid&, int, int, int, int, CellSetup*) const { return 0; }
 
-int GroundRaster::hitPackets(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
-                             const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const {
+int GroundRaster::hitPackets(const std::size_t* samples, const Eigen::Vector3d* dirs,
+                             const double* footprint_angles, const double* t_ends, int count,
+                             Terrain::Sampler::SurfaceHit* out, int* left) const {
   return hitEach(samples, dirs, footprint_angles, t_ends, count, out, left);
 }
 

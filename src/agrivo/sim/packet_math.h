@@ -7,9 +7,9 @@
 // Include it only on x86-64, inside a `#pragma GCC target("avx2")` region, after every other
 // header: its functions are compiled for AVX2 and called only where the CPU has it
 // (Terrain::Sampler::packetMarchAvailable). It includes no header itself (it needs <cstdint>
-// and <limits>, and agrivo/sim/terrain.h, before it), so that no template of the standard library is instantiated for
-// AVX2: an out-of-line copy compiled for AVX2 could be the one the linker keeps for the whole
-// program. Its names have internal linkage.
+// and <limits>, and agrivo/sim/terrain.h, before it), so that no template of the standard library
+// is instantiated for AVX2: an out-of-line copy compiled for AVX2 could be the one the linker keeps
+// for the whole program. Its names have internal linkage.
 
 namespace agrivo::sim {
 namespace {
@@ -28,7 +28,9 @@ inline int movemask(I4 m) { return __builtin_ia32_movmskpd256((D4)m); }
 inline bool any(I4 m) { return movemask(m) != 0; }
 inline U4 splatU(std::uint64_t x) { return U4{x, x, x, x}; }
 // floor, lane by lane (exact).
-inline D4 floorv(D4 x) { return __builtin_ia32_roundpd256(x, 0x09); }  // _MM_FROUND_FLOOR | _MM_FROUND_NO_EXC
+inline D4 floorv(D4 x) {
+  return __builtin_ia32_roundpd256(x, 0x09);
+}  // _MM_FROUND_FLOOR | _MM_FROUND_NO_EXC
 // floorTexel (terrain.h) lane by lane: the same shift by 2^31, so the same cell.
 inline D4 floorTexelv(D4 g) {
   const D4 offset = {2147483648.0, 2147483648.0, 2147483648.0, 2147483648.0};
@@ -39,7 +41,8 @@ inline D4 vmin(D4 a, D4 b) { return b < a ? b : a; }
 inline D4 vmax(D4 a, D4 b) { return a < b ? b : a; }
 inline D4 vabs(D4 a) { return (D4)((I4)a & splatI(0x7FFFFFFFFFFFFFFF)); }
 inline D4 vcopysign(D4 mag, D4 sign) {
-  return (D4)(((I4)mag & splatI(0x7FFFFFFFFFFFFFFF)) | ((I4)sign & splatI(static_cast<std::int64_t>(0x8000000000000000ull))));
+  return (D4)(((I4)mag & splatI(0x7FFFFFFFFFFFFFFF)) |
+              ((I4)sign & splatI(static_cast<std::int64_t>(0x8000000000000000ull))));
 }
 
 // firstBilinearRoot (bilinear_root.h) lane by lane: the same operations, the branches taken
@@ -76,7 +79,8 @@ inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
 
 // The corner heights of four lanes' bilinear cells: lane l's cell has its corner (i, j) at c[l]
 // and the next column (i + 1) stride[l] floats on.
-inline void cellCorners(const float* const c[4], const std::size_t stride[4], F4* v00, F4* v10, F4* v01, F4* v11) {
+inline void cellCorners(const float* const c[4], const std::size_t stride[4], F4* v00, F4* v10,
+                        F4* v01, F4* v11) {
   for (int l = 0; l < 4; ++l) {
     (*v00)[l] = c[l][0];
     (*v10)[l] = c[l][stride[l]];
@@ -98,7 +102,8 @@ inline D4 cellMax(F4 v00, F4 v10, F4 v01, F4 v11) {
 struct CellCrossing {
   D4 e10, e01, kk, f0, f1, f2;
 };
-inline CellCrossing cellCrossing(F4 v00, F4 v10, F4 v01, F4 v11, D4 ua, D4 wa, D4 z, D4 dz, D4 du, D4 dw) {
+inline CellCrossing cellCrossing(F4 v00, F4 v10, F4 v01, F4 v11, D4 ua, D4 wa, D4 z, D4 dz, D4 du,
+                                 D4 dw) {
   const D4 a00 = __builtin_convertvector(v00, D4), a10 = __builtin_convertvector(v10, D4),
            a01 = __builtin_convertvector(v01, D4), a11 = __builtin_convertvector(v11, D4);
   CellCrossing c;
@@ -114,7 +119,8 @@ inline CellCrossing cellCrossing(F4 v00, F4 v10, F4 v01, F4 v11, D4 ua, D4 wa, D
 // out[k] = {t[k], dzdx[k], dzdy[k]} for the lanes k of `hit`, the others left as they are:
 // the four SurfaceHits (12 doubles) as three 4-vectors, each blended with what is there, so
 // with no branch per lane (a packet's lanes meet the surface in unpredictable orders).
-static_assert(sizeof(Terrain::Sampler::SurfaceHit) == 3 * sizeof(double), "a SurfaceHit is its three doubles");
+static_assert(sizeof(Terrain::Sampler::SurfaceHit) == 3 * sizeof(double),
+              "a SurfaceHit is its three doubles");
 inline void storeHits(Terrain::Sampler::SurfaceHit* out, I4 hit, D4 t, D4 dzdx, D4 dzdy) {
   // {t0 x0 y0 t1}, {x1 y1 t2 x2}, {y2 t3 x3 y3} (x: dzdx, y: dzdy) and the lanes they are of.
   const D4 r0 = __builtin_shuffle(__builtin_shuffle(t, dzdx, I4{0, 4, 0, 1}), dzdy, I4{0, 1, 4, 3});

@@ -27,8 +27,8 @@ constexpr float kRasterEdge = -1e-4f;
 /// Draws the cell: each sub-sample of its box inside one of its triangles whose interpolated
 /// 1 / depth exceeds depth[k] takes it, and the cell's id (and, with several grids, its grid's
 /// slot). row_index[y] + col_index[x] is sub-sample (x, y)'s index k.
-inline void drawCell(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index, float* depth,
-                     std::int32_t* cell, std::uint8_t* level, std::uint8_t slot) {
+inline void drawCell(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index,
+                     float* depth, std::int32_t* cell, std::uint8_t* level, std::uint8_t slot) {
   float r1a = c.r1a, r1b = c.r1b, r2a = c.r2a, r2d = c.r2d;
   for (int y = c.y0; y <= c.y1; ++y, r1a += c.t1a, r1b += c.t1b, r2a += c.t2a, r2d += c.t2d) {
     float l1a = r1a, l1b = r1b, l2a = r2a, l2d = r2d;
