@@ -142,6 +142,7 @@ TEST(GroundRaster, FramesAreTheMarchsButForAFewPixels) {
 // one by one, and hits() four rays at a time gives hit()'s hits to the bit and leaves the same
 // rays to the march, in the same order: under the downward rig and over several levels.
 TEST(GroundRaster, PacketHitsAreTheOneByOneHits) {
+  if (!Terrain::Sampler::packetMarchAvailable()) GTEST_SKIP() << "no AVX2 here: the raster works one by one";
   struct Case {
     const char* material;
     bool down;

@@ -151,14 +151,13 @@ int GroundRaster::hitPackets(const std::size_t* samples, const Eigen::Vector3d* 
         const D4 c_wa = gy + t_in * dw - fj;
         const CellCrossing x =
             cellCrossing(v00, v10, v01, v11, c_ua, c_wa, oz + t_in * dz, dz, du, dw);
-        const D4 c_e10 = x.e10, c_e01 = x.e01, c_kk = x.kk, f0 = x.f0;
-        const D4 root = firstBilinearRoots(f0, x.f1, x.f2, t_out - t_in);
-        const D4 c_tau = above ? splat(-2.0) : (f0 <= zero ? zero : root);
+        const D4 root = firstBilinearRoots(x.f0, x.f1, x.f2, t_out - t_in);
+        const D4 c_tau = above ? splat(-2.0) : (x.f0 <= zero ? zero : root);
         const I4 hit = live & (c_tau >= zero);
         tau = hit ? c_tau : tau;
-        e10 = hit ? c_e10 : e10;
-        e01 = hit ? c_e01 : e01;
-        kk = hit ? c_kk : kk;
+        e10 = hit ? x.e10 : e10;
+        e01 = hit ? x.e01 : e01;
+        kk = hit ? x.kk : kk;
         ua = hit ? c_ua : ua;
         wa = hit ? c_wa : wa;
         found |= hit;

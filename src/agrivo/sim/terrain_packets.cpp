@@ -161,13 +161,12 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
       const D4 ua = q.px0 + q.ta * q.du - q.ci;
       const D4 wa = q.py0 + q.ta * q.dw - q.cj;
       const CellCrossing x = cellCrossing(v00, v10, v01, v11, ua, wa, oz + q.ta * q.dz, q.dz, q.du, q.dw);
-      const D4 e10 = x.e10, e01 = x.e01, kk = x.kk, f0 = x.f0;
-      const D4 root = firstBilinearRoots(f0, x.f1, x.f2, vmax(tb - q.ta, zero));
-      const D4 tau = f0 <= zero ? zero : root;
+      const D4 root = firstBilinearRoots(x.f0, x.f1, x.f2, vmax(tb - q.ta, zero));
+      const D4 tau = x.f0 <= zero ? zero : root;
       hit = below & (tau >= zero);
       if (any(hit)) {
-        storeHits(hits + q.base, hit, q.ta + tau, (e10 + kk * (wa + tau * q.dw)) * q.inv,
-                  (e01 + kk * (ua + tau * q.du)) * q.inv);
+        storeHits(hits + q.base, hit, q.ta + tau, (x.e10 + x.kk * (wa + tau * q.dw)) * q.inv,
+                  (x.e01 + x.kk * (ua + tau * q.du)) * q.inv);
         q.active &= ~hit;
       }
     }
