@@ -37,6 +37,14 @@ function(agrivo_add_library name)
           FILES_MATCHING PATTERN "*.h")
 endfunction()
 
+# The compile definitions every test executable has (where the data and scratch folders are).
+function(agrivo_test_definitions target)
+  target_compile_definitions(${target} PRIVATE
+    AGRIVO_SHARED_DATA_DIR="${AGRIVO_SHARED_DATA_DIR}"
+    AGRIVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    AGRIVO_TEST_TMP_DIR="${CMAKE_BINARY_DIR}/test_tmp")
+endfunction()
+
 # agrivo_add_test(NAME SOURCES ... DEPS ... [LABELS ...])
 # One GoogleTest executable registered with CTest (each TEST becomes a CTest case).
 function(agrivo_add_test name)
@@ -44,11 +52,12 @@ function(agrivo_add_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-  target_compile_definitions(${name} PRIVATE
-    AGRIVO_SHARED_DATA_DIR="${AGRIVO_SHARED_DATA_DIR}"
-    AGRIVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    AGRIVO_TEST_TMP_DIR="${CMAKE_BINARY_DIR}/test_tmp")
+  agrivo_test_definitions(${name})
   agrivo_set_warnings(${name})
+  # The headers nearly every test includes, compiled once for all tests (tests/CMakeLists.txt).
+  if(TARGET agrivo_test_pch)
+    target_precompile_headers(${name} REUSE_FROM agrivo_test_pch)
+  endif()
   include(GoogleTest)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()

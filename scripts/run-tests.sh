@@ -27,13 +27,20 @@ build/consumer/agrivo_consumer
 
 if [ "$SANITIZE" = 1 ]; then
   echo "== [3/3] ASan + UBSan build and tests"
-  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAGRIVO_WERROR=ON \
+  # -O1 and line tables only (-g1): half the compile time of -O2 -g under the sanitizers, the
+  # tests run as fast, and reports still name file and line of every frame, inlined ones too.
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+        "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" -DAGRIVO_WERROR=ON \
         -DAGRIVO_SANITIZE=ON -DAGRIVO_BUILD_BENCH=OFF
   cmake --build build-asan -j"$JOBS"
-  # GStreamer's plugin scan (OpenCV's video backend) leaks inside dlopen'ed plugins that
-  # LeakSanitizer cannot name; the video tests use OpenCV's FFmpeg backend under ASan.
-  OPENCV_VIDEOIO_PRIORITY_GSTREAMER=0 \
-  ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0:abort_on_error=1:strict_string_checks=1 \
+  # OpenCV's video backends that probe for devices leak inside libraries they load and unload
+  # again (GStreamer's plugin scan; gPhoto2's USB port modules, tried when FFmpeg cannot open
+  # a file), where LeakSanitizer cannot name them: the tests leave both out and read video
+  # with FFmpeg. Allocations are unwound by frame pointers (ASan's fast default: agrivo is
+  # built with them); for the full stack of a leak inside a library without them, run the
+  # test again with ASAN_OPTIONS=fast_unwind_on_malloc=0 (about 1.5 times as slow).
+  OPENCV_VIDEOIO_PRIORITY_GSTREAMER=0 OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0 \
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions="$ROOT/scripts/lsan.supp" \
     ctest --test-dir build-asan --output-on-failure -j"$JOBS" --timeout 1200 -LE acceptance

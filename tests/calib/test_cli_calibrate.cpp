@@ -22,7 +22,12 @@ std::string data(const std::string& pattern) {
   return "'" + (test::sharedData() / "opencv" / "chessboard_stereo" / pattern).string() + "'";
 }
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string q(const fs::path& p) {
+  std::string s(1, '\'');  // built step by step: g++ 12's -Wstringop-overflow misfires on "'" + s + "'"
+  s += p.string();
+  s += '\'';
+  return s;
+}
 
 TEST(CalibrateCli, HelpExplainsTheThreeCommands) {
   const auto r = runCli("calibrate --help");
