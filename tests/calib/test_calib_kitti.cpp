@@ -220,12 +220,12 @@ TEST(CalibKitti, CommandGroundPair) {
          "intrinsics: [707.0912, 707.0912, 601.8873, 183.1104]\ndistortion_model: radial-tangential\n"
          "distortion_coefficients: [0.0, 0.0, 0.0, 0.0]\n";
   }
+  using test::quoted;
   const fs::path d06 = test::sharedData() / "kitti/06-frame-pairs";
-  auto q = [](const fs::path& p) { return std::string("'") + p.string() + std::string("'"); };
-  const std::string common = "calibrate ground --camera " + q(dir / "kitti06.yaml") + " --pair " +
-                             q(d06 / "image_0/kitti06-12.png") + " " + q(d06 / "image_0/kitti06-13.png");
-  const auto r = test::runCli(common + " --poses " + q(d06 / "poses_06.txt") + " --pose-rows 12,13 --height 1.65 -o " +
-                              q(dir / "out.yaml"));
+  const std::string common = "calibrate ground --camera " + quoted(dir / "kitti06.yaml") + " --pair " +
+                             quoted(d06 / "image_0/kitti06-12.png") + " " + quoted(d06 / "image_0/kitti06-13.png");
+  const auto r = test::runCli(common + " --poses " + quoted(d06 / "poses_06.txt") +
+                              " --pose-rows 12,13 --height 1.65 -o " + quoted(dir / "out.yaml"));
   std::printf("%s", r.out.c_str());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("verdict: trustworthy"), std::string::npos);
@@ -237,14 +237,15 @@ TEST(CalibKitti, CommandGroundPair) {
   EXPECT_NEAR(c.T_BS.translation().z(), fit.height_m, 1e-6);
   EXPECT_LT((c.T_BS.inverse() * fit.T_BS).rotationAngle(), 1e-6);
   // No known motion: a usage error.
-  EXPECT_EQ(test::runCli(common + " -o " + q(dir / "x.yaml")).exit_code, 2);
+  EXPECT_EQ(test::runCli(common + " -o " + quoted(dir / "x.yaml")).exit_code, 2);
   // The same motion given as numbers: the same result.
   const Eigen::Vector3d t = kd.seq06[0].T_c0_c1.translation();
   const Eigen::Vector3d rpy = kd.seq06[0].T_c0_c1.rollPitchYaw();
   char motion[200];
   std::snprintf(motion, sizeof motion, "%.9f,%.9f,%.9f,%.9f,%.9f,%.9f", t.x(), t.y(), t.z(), rad2deg(rpy.x()),
                 rad2deg(rpy.y()), rad2deg(rpy.z()));
-  const auto r2 = test::runCli(common + " --camera-motion " + motion + " --height 1.65 -o " + q(dir / "out2.yaml"));
+  const auto r2 =
+      test::runCli(common + " --camera-motion " + motion + " --height 1.65 -o " + quoted(dir / "out2.yaml"));
   ASSERT_EQ(r2.exit_code, 0) << r2.err;
   EXPECT_NEAR(readCameraCalibration(dir / "out2.yaml").T_BS.translation().z(), fit.height_m, 1e-5);
 }

@@ -18,15 +18,10 @@ namespace {
 namespace fs = std::filesystem;
 using test::runCli;
 
-std::string data(const std::string& pattern) {
-  return "'" + (test::sharedData() / "opencv" / "chessboard_stereo" / pattern).string() + "'";
-}
+using test::quoted;
 
-std::string q(const fs::path& p) {
-  std::string s(1, '\'');  // built step by step: g++ 12's -Wstringop-overflow misfires on "'" + s + "'"
-  s += p.string();
-  s += '\'';
-  return s;
+std::string data(const std::string& pattern) {
+  return quoted(test::sharedData() / "opencv" / "chessboard_stereo" / pattern);
 }
 
 TEST(CalibrateCli, HelpExplainsTheThreeCommands) {
@@ -46,7 +41,7 @@ TEST(CalibrateCli, HelpExplainsTheThreeCommands) {
 TEST(CalibrateCli, IntrinsicsOnTheRealImagesWritesBothFiles) {
   const fs::path dir = test::scratchDir("calib_cli");
   const auto r = runCli("calibrate intrinsics --images " + data("left*.jpg") +
-                        " --board 9x6 --square 0.025 --fix-aspect -o " + q(dir / "sensor.yaml"));
+                        " --board 9x6 --square 0.025 --fix-aspect -o " + quoted(dir / "sensor.yaml"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("RMS 0.3926 px"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("left02.jpg"), std::string::npos);
@@ -68,7 +63,7 @@ TEST(CalibrateCli, AnOutputFolderThatCannotBeMadeIsAClearError) {
     file << "not a folder\n";
   }
   const auto r = runCli("calibrate intrinsics --images " + data("left*.jpg") + " --board 9x6 --square 0.025 -o " +
-                        q(dir / "a_file" / "sub" / "sensor.yaml"));
+                        quoted(dir / "a_file" / "sub" / "sensor.yaml"));
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find((dir / "a_file" / "sub").string() + ": cannot create folder"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
@@ -85,8 +80,9 @@ TEST(CalibrateCli, BadDistancesAndPosesAreUsageErrorsNamingTheValue) {
             "intrinsics: [535.0, 535.0, 319.5, 239.5]\ndistortion_model: radtan\n"
             "distortion_coefficients: [0.0, 0.0, 0.0, 0.0]\n";
   }
-  const std::string ground = "calibrate ground --camera " + q(dir / "sensor.yaml") + " -o " + q(dir / "out.yaml");
-  const std::string drive = ground + " --drive " + q(dir / "no_drive");
+  const std::string ground =
+      "calibrate ground --camera " + quoted(dir / "sensor.yaml") + " -o " + quoted(dir / "out.yaml");
+  const std::string drive = ground + " --drive " + quoted(dir / "no_drive");
   for (const std::pair<std::string, std::string>& c : std::vector<std::pair<std::string, std::string>>{
            {drive + " --distance -1", "--distance: the distance driven must be a positive number of metres, got -1"},
            {drive + " --distance 0", "--distance: the distance driven must be a positive number of metres, got 0"},
@@ -106,7 +102,7 @@ TEST(CalibrateCli, BadDistancesAndPosesAreUsageErrorsNamingTheValue) {
 TEST(CalibrateCli, WrongBoardSizeIsReportedPerImageAndOverall) {
   const fs::path dir = test::scratchDir("calib_cli");
   const auto r = runCli("calibrate intrinsics --images " + data("left0[1-3].jpg") + " --board 8x5 -o " +
-                        q(dir / "s.yaml"));
+                        quoted(dir / "s.yaml"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("found in none of the 3"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "s.yaml"));
@@ -114,17 +110,17 @@ TEST(CalibrateCli, WrongBoardSizeIsReportedPerImageAndOverall) {
 
 TEST(CalibrateCli, TooFewViewsAndUntrustworthyResultsAreNotWritten) {
   const fs::path dir = test::scratchDir("calib_cli");
-  const auto two = runCli("calibrate intrinsics --images " + data("left0[12].jpg") + " -o " + q(dir / "a.yaml"));
+  const auto two = runCli("calibrate intrinsics --images " + data("left0[12].jpg") + " -o " + quoted(dir / "a.yaml"));
   EXPECT_EQ(two.exit_code, 1);
   EXPECT_NE(two.err.find("only 2 usable view"), std::string::npos) << two.err;
   EXPECT_FALSE(fs::exists(dir / "a.yaml"));
-  const auto four = runCli("calibrate intrinsics --images " + data("left0[1-4].jpg") + " -o " + q(dir / "b.yaml"));
+  const auto four = runCli("calibrate intrinsics --images " + data("left0[1-4].jpg") + " -o " + quoted(dir / "b.yaml"));
   EXPECT_EQ(four.exit_code, 1);
   EXPECT_NE(four.out.find("NOT trustworthy"), std::string::npos) << four.out;
   EXPECT_NE(four.err.find("nothing written"), std::string::npos) << four.err;
   EXPECT_FALSE(fs::exists(dir / "b.yaml"));
   const auto forced =
-      runCli("calibrate intrinsics --images " + data("left0[1-4].jpg") + " --force -o " + q(dir / "b.yaml"));
+      runCli("calibrate intrinsics --images " + data("left0[1-4].jpg") + " --force -o " + quoted(dir / "b.yaml"));
   EXPECT_EQ(forced.exit_code, 0) << forced.err;
   EXPECT_NE(forced.err.find("warning"), std::string::npos);
   EXPECT_TRUE(fs::exists(dir / "b.yaml"));
@@ -143,7 +139,7 @@ TEST(CalibrateCli, UsageErrorsExitTwo) {
 TEST(CalibrateCli, StereoOnTheRealPairsWritesTheRig) {
   const fs::path dir = test::scratchDir("calib_cli");
   const auto r = runCli("calibrate stereo --left " + data("left*.jpg") + " --right " + data("right*.jpg") +
-                        " --fix-aspect -o " + q(dir));
+                        " --fix-aspect -o " + quoted(dir));
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("baseline"), std::string::npos);
   EXPECT_NE(r.out.find("leave-one-pair-out"), std::string::npos);
@@ -176,8 +172,9 @@ TEST(CalibrateCli, GroundFromASimulatedBoard) {
     cv::imwrite((dir / "ground" / ("g" + std::to_string(k) + ".png")).string(), img);
     poses += " --board-pose " + std::to_string(p[0]) + "," + std::to_string(p[1]) + "," + std::to_string(p[2]);
   }
-  const auto r = runCli("calibrate ground --camera " + q(dir / "nominal.yaml") + " --images " + q(dir / "ground") +
-                        " --board 9x6 --square 0.08" + poses + " -o " + q(dir / "out.yaml"));
+  const std::string camera_and_images =
+      "calibrate ground --camera " + quoted(dir / "nominal.yaml") + " --images " + quoted(dir / "ground");
+  const auto r = runCli(camera_and_images + " --board 9x6 --square 0.08" + poses + " -o " + quoted(dir / "out.yaml"));
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("change from nominal.yaml"), std::string::npos) << r.out;
   const CameraCalibration out = readCameraCalibration(dir / "out.yaml");
@@ -186,8 +183,8 @@ TEST(CalibrateCli, GroundFromASimulatedBoard) {
   EXPECT_NEAR(out.T_BS.translation().z(), 0.912, 0.002);
   EXPECT_LT(rad2deg((T_true.inverse() * out.T_BS).rotationAngle()), 0.1);
   // A wrong board size for these images is reported, not a crash.
-  const auto bad = runCli("calibrate ground --camera " + q(dir / "nominal.yaml") + " --images " + q(dir / "ground") +
-                          " --board 8x6 --square 0.08 --board-pose 1,0,0 -o " + q(dir / "bad.yaml"));
+  const auto bad =
+      runCli(camera_and_images + " --board 8x6 --square 0.08 --board-pose 1,0,0 -o " + quoted(dir / "bad.yaml"));
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_FALSE(bad.err.empty());
   EXPECT_FALSE(fs::exists(dir / "bad.yaml"));

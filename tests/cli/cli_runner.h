@@ -25,7 +25,15 @@ inline std::string readAll(const std::filesystem::path& p) {
   return ss.str();
 }
 
-/// args is appended to the program path as is (quote paths yourself).
+/// A path in single quotes, for runCli's arguments (paths without a quote of their own).
+inline std::string quoted(const std::filesystem::path& p) {
+  std::string s(1, '\'');  // built step by step: g++ 12's -Wrestrict misfires on "'" + s + "'"
+  s += p.string();
+  s += '\'';
+  return s;
+}
+
+/// args is appended to the program path as is (quote paths yourself: quoted()).
 inline CliResult runCli(const std::string& args) {
   static int counter = 0;
   const auto dir = std::filesystem::path(AGRIVO_TEST_TMP_DIR) / "cli_runs";

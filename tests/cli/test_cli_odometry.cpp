@@ -15,13 +15,6 @@
 namespace agrivo::test {
 namespace {
 
-std::string q(const std::filesystem::path& p) {
-  std::string s(1, '\'');  // built step by step: g++ 12's -Wrestrict misfires on "'" + s + "'"
-  s += p.string();
-  s += '\'';
-  return s;
-}
-
 /// Data rows (not comments) of a text file.
 std::vector<std::string> dataRows(const std::filesystem::path& p) {
   std::ifstream in(p);
@@ -48,7 +41,7 @@ const std::filesystem::path& tapeSequence() {
       const auto tmp = std::filesystem::path(AGRIVO_TEST_TMP_DIR) /
                        ("cli_odometry_tape.tmp" + std::to_string(::getpid()));
       std::filesystem::remove_all(tmp);
-      const CliResult r = runCli("simulate mono-straight-tape-0.15m -o " + q(tmp));
+      const CliResult r = runCli("simulate mono-straight-tape-0.15m -o " + quoted(tmp));
       EXPECT_EQ(r.exit_code, 0) << r.err;
       std::error_code ec;
       std::filesystem::rename(tmp, d, ec);  // fails when another process was first: keep theirs
@@ -63,8 +56,8 @@ const std::filesystem::path& tapeSequence() {
 
 TEST(CliOdometry, MonoDriveWritesOneRowPerFrameAndReportsTheError) {
   const auto out = scratchDir("cli_odometry_mono");
-  const CliResult r = runCli("odometry " + q(tapeSequence()) + " -o " + q(out / "est.tum") +
-                             " --log " + q(out / "est.csv"));
+  const CliResult r = runCli("odometry " + quoted(tapeSequence()) + " -o " + quoted(out / "est.tum") +
+                             " --log " + quoted(out / "est.csv"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("pipeline mono-ground"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("frames 14"), std::string::npos) << r.err;
@@ -95,8 +88,8 @@ TEST(CliOdometry, MonoDriveWritesOneRowPerFrameAndReportsTheError) {
 
 TEST(CliOdometry, SeedPresetRunsAndDiffersFromDefault) {
   const auto out = scratchDir("cli_odometry_seed");
-  const CliResult r = runCli("odometry " + q(tapeSequence()) + " --preset seed -q -o " +
-                             q(out / "seed.tum"));
+  const CliResult r = runCli("odometry " + quoted(tapeSequence()) + " --preset seed -q -o " +
+                             quoted(out / "seed.tum"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(dataRows(out / "seed.tum").size(), 14u);
   const CliResult d0 = runCli("odometry --pipeline mono-ground --dump-config");
@@ -119,7 +112,7 @@ TEST(CliOdometry, DumpedConfigReadsBackUnchanged) {
       // Read back over the *other* preset: the file alone must restore every option.
       const std::string other = std::string(preset) == "seed" ? "default" : "seed";
       const CliResult again = runCli(std::string("odometry --pipeline ") + pipeline +
-                                     " --preset " + other + " --config " + q(file) +
+                                     " --preset " + other + " --config " + quoted(file) +
                                      " --dump-config");
       ASSERT_EQ(again.exit_code, 0) << again.err;
       EXPECT_EQ(again.out, dump.out) << pipeline << " " << preset;
@@ -130,16 +123,16 @@ TEST(CliOdometry, DumpedConfigReadsBackUnchanged) {
 TEST(CliOdometry, UnknownConfigKeyIsAnErrorNamingTheKey) {
   const auto dir = scratchDir("cli_odometry_badkey");
   std::ofstream(dir / "bad.yaml") << "no_such_option: 3\n";
-  const CliResult r = runCli("odometry --pipeline mono-ground --config " + q(dir / "bad.yaml") +
+  const CliResult r = runCli("odometry --pipeline mono-ground --config " + quoted(dir / "bad.yaml") +
                              " --dump-config");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("no_such_option"), std::string::npos) << r.err;
 }
 
 TEST(CliOdometry, UsageErrors) {
-  EXPECT_EQ(runCli("odometry " + q(tapeSequence()) + " --preset fast -o x.tum").exit_code, 2);
-  EXPECT_EQ(runCli("odometry " + q(tapeSequence()) + " --pipeline lidar -o x.tum").exit_code, 2);
-  const CliResult no_out = runCli("odometry " + q(tapeSequence()));
+  EXPECT_EQ(runCli("odometry " + quoted(tapeSequence()) + " --preset fast -o x.tum").exit_code, 2);
+  EXPECT_EQ(runCli("odometry " + quoted(tapeSequence()) + " --pipeline lidar -o x.tum").exit_code, 2);
+  const CliResult no_out = runCli("odometry " + quoted(tapeSequence()));
   EXPECT_EQ(no_out.exit_code, 1);
   EXPECT_NE(no_out.err.find("-o"), std::string::npos) << no_out.err;
 }
@@ -147,20 +140,21 @@ TEST(CliOdometry, UsageErrors) {
 // A log that cannot be written is named with the reason, before any frame is processed.
 TEST(CliOdometry, ALogThatCannotBeWrittenSaysWhy) {
   const auto out = scratchDir("cli_odometry_bad_log");
-  const CliResult missing = runCli("odometry " + q(tapeSequence()) + " -o " + q(out / "x.tum") + " --log " +
-                                   q(out / "no_such_folder" / "log.csv"));
+  const CliResult missing = runCli("odometry " + quoted(tapeSequence()) + " -o " + quoted(out / "x.tum") + " --log " +
+                                   quoted(out / "no_such_folder" / "log.csv"));
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find((out / "no_such_folder").string() + ": no such folder"), std::string::npos)
       << missing.err;
-  const CliResult folder = runCli("odometry " + q(tapeSequence()) + " -o " + q(out / "y.tum") + " --log " + q(out));
+  const CliResult folder =
+      runCli("odometry " + quoted(tapeSequence()) + " -o " + quoted(out / "y.tum") + " --log " + quoted(out));
   EXPECT_EQ(folder.exit_code, 1);
   EXPECT_NE(folder.err.find("cannot open file for writing: it is a folder"), std::string::npos) << folder.err;
   EXPECT_EQ(folder.err.find("frames 14"), std::string::npos) << "frames were processed: " << folder.err;
   // Neither output is left behind with only its header when the other cannot be opened.
   EXPECT_FALSE(std::filesystem::exists(out / "x.tum"));
   EXPECT_FALSE(std::filesystem::exists(out / "y.tum"));
-  const CliResult traj = runCli("odometry " + q(tapeSequence()) + " -o " + q(out / "no_such_folder" / "z.tum") +
-                                " --log " + q(out / "z.csv"));
+  const CliResult traj = runCli("odometry " + quoted(tapeSequence()) + " -o " +
+                                quoted(out / "no_such_folder" / "z.tum") + " --log " + quoted(out / "z.csv"));
   EXPECT_EQ(traj.exit_code, 1);
   EXPECT_NE(traj.err.find((out / "no_such_folder").string() + ": no such folder"), std::string::npos) << traj.err;
   EXPECT_FALSE(std::filesystem::exists(out / "z.csv"));
@@ -168,8 +162,8 @@ TEST(CliOdometry, ALogThatCannotBeWrittenSaysWhy) {
 
 TEST(CliOdometry, StereoPipelineOnAMonoSequenceIsAClearError) {
   const auto out = scratchDir("cli_odometry_wrong_pipeline");
-  const CliResult r = runCli("odometry " + q(tapeSequence()) + " --pipeline stereo-down -o " +
-                             q(out / "x.tum"));
+  const CliResult r = runCli("odometry " + quoted(tapeSequence()) + " --pipeline stereo-down -o " +
+                             quoted(out / "x.tum"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("stereo"), std::string::npos) << r.err;
 }
@@ -179,7 +173,7 @@ TEST(CliOdometry, CalibrationWithoutAGroundPoseIsAClearError) {
   const auto seq = sharedData() / "euroc-v101-still";
   if (!std::filesystem::exists(seq)) GTEST_SKIP() << "no " << seq;
   const auto out = scratchDir("cli_odometry_no_ground");
-  const CliResult r = runCli("odometry " + q(seq) + " -o " + q(out / "x.tum"));
+  const CliResult r = runCli("odometry " + quoted(seq) + " -o " + quoted(out / "x.tum"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("pose over the ground"), std::string::npos) << r.err;
 }
@@ -193,7 +187,7 @@ TEST(CliOdometry, CorruptFrameIsSkippedAndTheRestKept) {
   std::sort(pngs.begin(), pngs.end());
   ASSERT_EQ(pngs.size(), 14u);
   std::ofstream(pngs[6], std::ios::trunc) << "not a png";
-  const CliResult r = runCli("odometry " + q(dir / "seq") + " -o " + q(dir / "est.tum"));
+  const CliResult r = runCli("odometry " + quoted(dir / "seq") + " -o " + quoted(dir / "est.tum"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("unreadable"), std::string::npos) << r.err;
   EXPECT_EQ(dataRows(dir / "est.tum").size(), 13u);
@@ -201,14 +195,14 @@ TEST(CliOdometry, CorruptFrameIsSkippedAndTheRestKept) {
 
 TEST(CliOdometry, AutoPicksStereoDownForADownwardPair) {
   const auto dir = scratchDir("cli_odometry_stereo");
-  const CliResult sim = runCli("simulate lathe-soil-flat --frames 3 -o " + q(dir / "seq"));
+  const CliResult sim = runCli("simulate lathe-soil-flat --frames 3 -o " + quoted(dir / "seq"));
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
-  const CliResult r = runCli("odometry " + q(dir / "seq") + " -o " + q(dir / "est.tum"));
+  const CliResult r = runCli("odometry " + quoted(dir / "seq") + " -o " + quoted(dir / "est.tum"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("pipeline stereo-down"), std::string::npos) << r.err;
   EXPECT_EQ(dataRows(dir / "est.tum").size(), 3u);
-  const CliResult mono = runCli("odometry " + q(dir / "seq") + " --pipeline mono-down -q -o " +
-                                q(dir / "mono.tum"));
+  const CliResult mono = runCli("odometry " + quoted(dir / "seq") + " --pipeline mono-down -q -o " +
+                                quoted(dir / "mono.tum"));
   ASSERT_EQ(mono.exit_code, 0) << mono.err;
   EXPECT_EQ(dataRows(dir / "mono.tum").size(), 3u);
 }

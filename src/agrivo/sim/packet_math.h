@@ -29,8 +29,8 @@ inline bool any(I4 m) { return movemask(m) != 0; }
 inline U4 splatU(std::uint64_t x) { return U4{x, x, x, x}; }
 // floor, lane by lane (exact).
 inline D4 floorv(D4 x) {
-  return __builtin_ia32_roundpd256(x, 0x09);
-}  // _MM_FROUND_FLOOR | _MM_FROUND_NO_EXC
+  return __builtin_ia32_roundpd256(x, 0x09);  // _MM_FROUND_FLOOR | _MM_FROUND_NO_EXC
+}
 // floorTexel (terrain.h) lane by lane: the same shift by 2^31, so the same cell.
 inline D4 floorTexelv(D4 g) {
   const D4 offset = {2147483648.0, 2147483648.0, 2147483648.0, 2147483648.0};
