@@ -12,6 +12,7 @@
 
 #include "agrivo/core/check.h"
 #include "agrivo/core/error.h"
+#include "agrivo/sim/flat_row_packets.h"
 
 namespace agrivo::sim {
 namespace {
@@ -314,7 +315,8 @@ template <class SunVisibility>
 // hence noinline).
 template <class Irradiance>
 [[gnu::noinline]] void Renderer::renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v,
-                             Terrain::Sampler& sampler, const Irradiance& irradiance, float* dst) const {
+                             Terrain::Sampler& sampler, const Irradiance& irradiance, double constant_irradiance,
+                             float* dst) const {
   const Scene& sc = *scene_;
   const int ss = options_.supersampling;
   const int nss = ss * ss;
@@ -344,14 +346,15 @@ template <class Irradiance>
                 v_r22 = {r22, r22};
   const Double2 v_ox = {o.x(), o.x()}, v_oy = {o.y(), o.y()}, v_dz0 = {dz0, dz0};
   const Double2 v_descends = {-1e-12, -1e-12}, v_zero = {0.0, 0.0}, v_max_range = {max_range, max_range};
-  for (int u = 0; u < W; ++u, rays += nss) {
+  // Pixel u (px: its sub-samples' rays).
+  auto pixel = [&](int u, const Eigen::Vector3f* px) {
     double sum = 0.0;
     int n = 0;
     double t_first = 0.0, dz_first = -1.0;
     bool all_hit = in_pairs;
     for (int k = 0; all_hit && k < nss; k += 2) {
-      const Eigen::Vector3f& p = rays[k];
-      const Eigen::Vector3f& q = rays[k + 1];
+      const Eigen::Vector3f& p = px[k];
+      const Eigen::Vector3f& q = px[k + 1];
       const Double2 rx = {p.x(), q.x()}, ry = {p.y(), q.y()}, rz = {p.z(), q.z()};
       const Double2 dz = v_r20 * rx + v_r21 * ry + v_r22 * rz;
       const Double2 t = v_dz0 / dz;
@@ -372,7 +375,7 @@ template <class Irradiance>
     }
     if (all_hit) n = nss;
     for (int k = 0; !all_hit && k < nss; ++k) {
-      const double rx = rays[k].x(), ry = rays[k].y(), rz = rays[k].z();
+      const double rx = px[k].x(), ry = px[k].y(), rz = px[k].z();
       if (std::isnan(rz)) continue;  // outside the lens model: black
       const double dz = r20 * rx + r21 * ry + r22 * rz;
       const double t = dz < -1e-12 ? dz0 / dz : -1.0;
@@ -400,7 +403,34 @@ template <class Irradiance>
       for (int k = 0; k < n; ++k) sum += static_cast<double>(a[k]) * irradiance(gx[k], gy[k]);
     }
     dst[u] = static_cast<float>(sum * inv_n);
+  };
+  // With 2x2 sub-samples and the same light everywhere, the pixels whose four rays meet the
+  // plane go four rays at a time in vector lanes where the CPU can (the same values); the
+  // others, and every pixel elsewhere, one by one.
+  if (nss == 4 && constant_irradiance >= 0.0 && options_.packet_march) {
+    FlatRowLanes lanes;
+    lanes.rays = rays;
+    lanes.angles = angles;
+    lanes.width = W;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) lanes.r[3 * i + j] = R(i, j);
+    lanes.ox = o.x();
+    lanes.oy = o.y();
+    lanes.dz0 = dz0;
+    lanes.max_range = max_range;
+    lanes.irradiance = constant_irradiance;
+    lanes.inv_n = inv_n;
+    std::vector<int> left(static_cast<std::size_t>(W));
+    const int n_left = renderFlatRowLanes(lanes, sampler, dst, left.data());
+    if (n_left >= 0) {
+      for (int i = 0; i < n_left; ++i) {
+        const int u = left[static_cast<std::size_t>(i)];
+        pixel(u, rays + static_cast<std::size_t>(u) * nss);
+      }
+      return;
+    }
   }
+  for (int u = 0; u < W; ++u) pixel(u, rays + static_cast<std::size_t>(u) * nss);
 }
 
 void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv::Mat& out,
@@ -514,11 +544,12 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
     float* dst = out.ptr<float>(v);
     if (flat) {
       if (casters.empty()) {
-        renderFlatRow(R, o, v, sampler, [flat_irradiance](double, double) { return flat_irradiance; }, dst);
+        renderFlatRow(R, o, v, sampler, [flat_irradiance](double, double) { return flat_irradiance; },
+                      flat_irradiance, dst);
       } else {
         renderFlatRow(R, o, v, sampler, [&](double x, double y) {
           return sc.light.ambient + sun_irradiance * sunVisibility({x, y, h0});
-        }, dst);
+        }, -1.0, dst);
       }
       continue;
     }

@@ -96,9 +96,11 @@ class Renderer {
   template <class SunVisibility>
   void renderGroundRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v, Terrain::Sampler& sampler,
                        const GroundRaster* raster, const SunVisibility& sun_visibility, float* dst) const;
+  /// Flat ground and no boxes: the image row v, lit by irradiance(x, y), which is
+  /// constant_irradiance everywhere where that is >= 0.
   template <class Irradiance>
   void renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v, Terrain::Sampler& sampler,
-                     const Irradiance& irradiance, float* dst) const;
+                     const Irradiance& irradiance, double constant_irradiance, float* dst) const;
 
   std::shared_ptr<const Scene> scene_;
   Camera camera_;

@@ -105,6 +105,13 @@ class Terrain {
     /// nearly always lie in one tile, fetched once for all of them (and kept for the next
     /// call at the same level: the next pixel's points mostly lie in it too).
     void albedos(const double* x, const double* y, int count, const Lod& lod, float* out);
+    /// albedos() of groups of four points (the 2x2 sub-samples of pixels), group g
+    /// (x[4g .. 4g + 3], y[...]) at lods[g], into out[4g .. 4g + 3]: the same values to the bit,
+    /// and the same tile kept for the next call. Where the CPU can (packetMarchAvailable), the
+    /// groups that lie in the current tile at its level are looked up four points together, in
+    /// the lanes of vector operations that do albedos()'s operations in its order
+    /// (terrain_lookup_packets.cpp); the others, and all with setPacketMarch(false), one by one.
+    void albedos4(const double* x, const double* y, const Lod* lods, int groups, float* out);
     /// Height (m) by bilinear interpolation at a level (0 = finest).
     float height(double x, double y, int level = 0);
     /// The bilinear cell of a level holding (x, y): its corner heights (v10 is the corner
@@ -143,8 +150,8 @@ class Terrain {
     /// (twice at most), and those still left are marched one by one.
     void firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
                    const double* t1s, const double* pixel_angles, SurfaceHit* hits);
-    /// Whether firstHits marches rays four at a time (default true); false: every ray one by
-    /// one (for comparison).
+    /// Whether firstHits marches rays four at a time and albedos4 looks its points up together
+    /// (default true); false: one by one (for comparison).
     void setPacketMarch(bool on) { packets_ = on; }
     /// Whether this CPU runs the four-lane march: on x86-64 with AVX2 (elsewhere every ray is
     /// marched one by one, whatever setPacketMarch says).
@@ -169,6 +176,9 @@ class Terrain {
       std::shared_ptr<const Tile> tile;
     };
     const Tile& fetch(int level, std::int64_t ix, std::int64_t iy);
+    /// albedos4's lookups in vector lanes (AVX2), from the first group up to the first that
+    /// does not lie in the current tile (cursor_) at its level: returns how many it did.
+    int albedos4Lanes(const double* x, const double* y, const Lod* lods, int groups, float* out);
     /// albedos(), starting from the tile of the last call with kCarry (and keeping its own for
     /// the next) or from none.
     template <bool kCarry>
