@@ -1,5 +1,5 @@
 // Flat ground in vector lanes: a pixel's four sub-samples looked up together
-// (Terrain::Sampler::albedos4) and a flat row's pixels rendered four rays at a time
+// (Terrain::Sampler::albedosEach) and a flat row's pixels rendered four rays at a time
 // (renderFlatRowLanes), against the one-by-one code they stand in for.
 #include <gtest/gtest.h>
 
@@ -22,7 +22,7 @@ std::uint32_t bitsOf(float x) {
 
 }  // namespace
 
-// albedos4 gives albedo()'s values to the bit, for four points in one tile (looked up together
+// albedosEach gives albedo()'s values to the bit, for four points in one tile (looked up together
 // once the tile is the sampler's current one) and across a tile's edge (one by one), at levels
 // blended with the next one and not.
 TEST(FlatLanes, FourLookupsAreTheOneByOnes) {
@@ -41,9 +41,10 @@ TEST(FlatLanes, FourLookupsAreTheOneByOnes) {
         const double xs[4] = {x0, x0 + step, x0 + 0.3 * step, x0 + 1.2 * step};
         const double ys[4] = {y0, y0 + 0.2 * step, y0 + step, y0 + 0.9 * step};
         float first[4], again[4], one[4];
-        sampler.albedos4(xs, ys, &lod, 1, first);  // from the last group's tile: mostly one by one
-        sampler.albedos4(xs, ys, &lod, 1, again);  // now from this group's tile: together
-        each.albedos4(xs, ys, &lod, 1, one);
+        const Terrain::Sampler::Lod lods[4] = {lod, lod, lod, lod};
+        sampler.albedosEach(xs, ys, lods, 4, first);  // from the last group's tile: mostly one by one
+        sampler.albedosEach(xs, ys, lods, 4, again);  // now from this group's tile: together
+        each.albedosEach(xs, ys, lods, 4, one);
         for (int k = 0; k < 4; ++k) {
           const float ref = each.albedo(xs[k], ys[k], lod);
           differ += bitsOf(first[k]) != bitsOf(ref) || bitsOf(again[k]) != bitsOf(ref) || bitsOf(one[k]) != bitsOf(ref);

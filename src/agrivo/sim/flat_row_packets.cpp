@@ -3,7 +3,7 @@
 // pairs (renderer.cpp) in their order: the ray turned into the world, its range to the plane,
 // the test that it meets the plane within range, the point it meets it at; then the pixel's mip
 // levels from its first sub-sample, as renderFlatRow takes them, its four albedos
-// (Terrain::Sampler::albedos4, for many pixels at a time) and their sum, lit, in the same order. So the same values to the
+// (Terrain::Sampler::albedosEach, for many pixels at a time) and their sum, lit, in the same order. So the same values to the
 // bit.
 
 #include <cmath>
@@ -19,7 +19,7 @@ namespace agrivo::sim {
 
 // Compiled for AVX2 and called only where the CPU has it; the vectors stay inside this file,
 // so the ABI GCC warns about (AVX vectors without AVX) is not used. Of the sampler it calls
-// lodFor (inlined) and albedos4 (compiled for every CPU, elsewhere).
+// lodFor (inlined) and albedosEach (compiled for every CPU, elsewhere).
 #pragma GCC diagnostic ignored "-Wpsabi"
 #pragma GCC push_options
 #pragma GCC target("avx2")
@@ -62,7 +62,7 @@ int renderFlatRowLanes(const FlatRowLanes& row, Terrain::Sampler& sampler, float
   // the plane, then their lookups together, then their sums.
   constexpr int kChunk = 64;
   double px[4 * kChunk], py[4 * kChunk];
-  Terrain::Sampler::Lod lods[kChunk];
+  Terrain::Sampler::Lod lods[4 * kChunk];
   float albedo[4 * kChunk];
   int column[kChunk];
   for (int u0 = 0; u0 < row.width; u0 += kChunk) {
@@ -85,11 +85,12 @@ int renderFlatRowLanes(const FlatRowLanes& row, Terrain::Sampler& sampler, float
       std::memcpy(py + 4 * m, &gy, sizeof gy);
       // The pixel's mip levels from its first sub-sample (renderFlatRow: std::max(-dz, 1e-3)).
       const double dz_first = dz[0];
-      lods[m] = sampler.lodFor(t[0] * static_cast<double>(row.angles[u]) /
-                               std::sqrt(-dz_first < 1e-3 ? 1e-3 : -dz_first));
+      const Terrain::Sampler::Lod lod =
+          sampler.lodFor(t[0] * static_cast<double>(row.angles[u]) / std::sqrt(-dz_first < 1e-3 ? 1e-3 : -dz_first));
+      for (int k = 0; k < 4; ++k) lods[4 * m + k] = lod;
       column[m++] = u;
     }
-    sampler.albedos4(px, py, lods, m, albedo);
+    sampler.albedosEach(px, py, lods, 4 * m, albedo);
     for (int i = 0; i < m; ++i) {
       double sum = 0.0;
       for (int k = 0; k < 4; ++k) sum += static_cast<double>(albedo[4 * i + k]) * irradiance;

@@ -245,16 +245,34 @@ template <class SunVisibility>
   std::size_t samples[kChunk];
   Terrain::Sampler::SurfaceHit g[kChunk];
   int first[kChunk + 1];
-  // The light of ray i (its hit, if any, lit).
-  auto light = [&](int i) {
-    const double t = g[i].t;
-    if (!(t > 0.0 && t < max_range)) return sky;
-    // As castRays and shade compute it.
-    const Eigen::Vector3d nrm = unitNormal(g[i]);
-    const Eigen::Vector3d p = o + t * dirs[i];
-    const double irr = ambient + sun * std::max(0.0, nrm.dot(to_sun)) * sun_visibility(p);
-    return groundAlbedo(sampler, p, nrm, dirs[i], t, angle[i]) * irr;
+  // The lights of a group's rays, as castRays and shade compute them (groundAlbedo), in two
+  // passes: first each hit's point, irradiance and mip levels (hit[i]: its index among the
+  // hits, -1 for none), then the albedos of all hits together (Terrain::Sampler::albedosEach).
+  double irr[kChunk], px[kChunk], py[kChunk];
+  Terrain::Sampler::Lod lods[kChunk];
+  float albedo[kChunk];
+  int hit[kChunk];
+  auto shadeHits = [&](int n) {
+    int m = 0;
+    for (int i = 0; i < n; ++i) {
+      const double t = g[i].t;
+      if (!(t > 0.0 && t < max_range)) {
+        hit[i] = -1;
+        continue;
+      }
+      const Eigen::Vector3d nrm = unitNormal(g[i]);
+      const Eigen::Vector3d p = o + t * dirs[i];
+      irr[i] = ambient + sun * std::max(0.0, nrm.dot(to_sun)) * sun_visibility(p);
+      const double cos_inc = std::max(std::fabs(nrm.dot(dirs[i])), 1e-3);
+      lods[m] = sampler.lodFor(t * angle[i] / std::sqrt(cos_inc));
+      px[m] = p.x();
+      py[m] = p.y();
+      hit[i] = m++;
+    }
+    sampler.albedosEach(px, py, lods, m, albedo);
   };
+  // The light of ray i (its hit, if any, lit).
+  auto light = [&](int i) { return hit[i] < 0 ? sky : static_cast<double>(albedo[hit[i]]) * irr[i]; };
   // Ray i: as castRays sets it up.
   auto setUp = [&](int i, std::size_t pix, int k, const Eigen::Vector3f& r) {
     const Eigen::Vector3d d = R * r.cast<double>();
@@ -295,6 +313,7 @@ template <class SunVisibility>
       first[u1 - u0] = n;
     }
     groundHits(o, dirs, footprint_angle, t1, n, sampler, raster, samples, g);
+    shadeHits(n);
     for (int u = u0; u < u1; ++u) {
       // The sub-samples in the order castRays and shade sum them.
       double sum = 0.0;

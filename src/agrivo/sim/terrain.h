@@ -105,13 +105,13 @@ class Terrain {
     /// nearly always lie in one tile, fetched once for all of them (and kept for the next
     /// call at the same level: the next pixel's points mostly lie in it too).
     void albedos(const double* x, const double* y, int count, const Lod& lod, float* out);
-    /// albedos() of groups of four points (the 2x2 sub-samples of pixels), group g
-    /// (x[4g .. 4g + 3], y[...]) at lods[g], into out[4g .. 4g + 3]: the same values to the bit,
-    /// and the same tile kept for the next call. Where the CPU can (packetMarchAvailable), the
-    /// groups that lie in the current tile at its level are looked up four points together, in
-    /// the lanes of vector operations that do albedos()'s operations in its order
-    /// (terrain_lookup_packets.cpp); the others, and all with setPacketMarch(false), one by one.
-    void albedos4(const double* x, const double* y, const Lod* lods, int groups, float* out);
+    /// albedo(x[k], y[k], lods[k]) for k < count, into out[k]: the same values to the bit.
+    /// Where the CPU can (packetMarchAvailable), four consecutive points, each at its own level,
+    /// are looked up together where each lies in the tile last looked up at its level (kept
+    /// from call to call), in the lanes of vector operations that do albedos()'s operations in
+    /// its order (terrain_lookup_packets.cpp); the others, and all with setPacketMarch(false),
+    /// one by one (their tiles then kept for their levels).
+    void albedosEach(const double* x, const double* y, const Lod* lods, int count, float* out);
     /// Height (m) by bilinear interpolation at a level (0 = finest).
     float height(double x, double y, int level = 0);
     /// The bilinear cell of a level holding (x, y): its corner heights (v10 is the corner
@@ -150,7 +150,7 @@ class Terrain {
     /// (twice at most), and those still left are marched one by one.
     void firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
                    const double* t1s, const double* pixel_angles, SurfaceHit* hits);
-    /// Whether firstHits marches rays four at a time and albedos4 looks its points up together
+    /// Whether firstHits marches rays four at a time and albedosEach looks its points up together
     /// (default true); false: one by one (for comparison).
     void setPacketMarch(bool on) { packets_ = on; }
     /// Whether this CPU runs the four-lane march: on x86-64 with AVX2 (elsewhere every ray is
@@ -176,9 +176,10 @@ class Terrain {
       std::shared_ptr<const Tile> tile;
     };
     const Tile& fetch(int level, std::int64_t ix, std::int64_t iy);
-    /// albedos4's lookups in vector lanes (AVX2), from the first group up to the first that
-    /// does not lie in the current tile (cursor_) at its level: returns how many it did.
-    int albedos4Lanes(const double* x, const double* y, const Lod* lods, int groups, float* out);
+    /// albedosEach's lookups in vector lanes (AVX2), four points at a time from the first, up
+    /// to the first four of which one does not lie in its level's current tile
+    /// (level_tiles_): returns how many points it did (a multiple of four).
+    int albedosLanes(const double* x, const double* y, const Lod* lods, int count, float* out);
     /// albedos(), starting from the tile of the last call with kCarry (and keeping its own for
     /// the next) or from none.
     template <bool kCarry>
@@ -204,6 +205,15 @@ class Terrain {
       const float* data = nullptr;
     };
     Cursor cursor_;
+    // Per level, the tile albedosEach looked up last at that level (data == nullptr: none yet):
+    // its first texel's coordinates shifted by 2^31, as splitTexel counts them (exact in
+    // doubles), its albedo pairs, and the level's 1 / texel.
+    struct LevelTile {
+      double first_x = 0.0, first_y = 0.0;
+      const float* data = nullptr;
+      double inv = 0.0;
+    };
+    std::vector<LevelTile> level_tiles_;
     std::vector<double> inv_texel_;  ///< 1 / texel size of each level
     std::vector<double> texel_;      ///< texel size of each level (m)
     double max_level_ = 0.0;         ///< levels - 1

@@ -1,10 +1,10 @@
-// The four-point trilinear albedo lookups of Terrain::Sampler::albedos4 (see terrain.h): the
-// four sub-samples of each pixel over flat ground, in the lanes of vector operations (AVX2, on
-// x86-64 CPUs that have it). Each lane does albedos()'s operations in the same order on the same
+// The trilinear albedo lookups of Terrain::Sampler::albedosEach (see terrain.h), four points
+// at a time (a pixel's sub-samples, or neighbouring rays of a row) in the lanes of vector
+// operations (AVX2, on x86-64 CPUs that have it). Each lane does albedos()'s operations in the same order on the same
 // values (its texel by the same shift by 2^31, its fractions rounded to float, the bilinear
-// pair and the blend in float, no fused multiply-add), so the same values to the bit. Where a
-// pixel's four points do not all lie in the tile of the last lookup, or its level is another,
-// albedos() does them one by one (and takes the tile they end in as the current one).
+// pair and the blend in float, no fused multiply-add), so the same values to the bit. Where
+// four points do not all lie in the tile of the last lookup at its level, the first is looked
+// up by itself (and its tile becomes the current one).
 
 #include <cstdint>
 #include <cstring>
@@ -53,22 +53,22 @@ inline F8 join(F4 lo, F4 hi) { return __builtin_ia32_vinsertf128_ps256(__builtin
 
 }  // namespace
 
-int Terrain::Sampler::albedos4Lanes(const double* x, const double* y, const Lod* lods, int groups, float* out) {
+int Terrain::Sampler::albedosLanes(const double* x, const double* y, const Lod* lods, int count, float* out) {
   const int n = terrain_.options_.tile_texels;
-  const int stride = 2 * (n + 1);  // floats from texel column i to i + 1 (pairs)
+  const int stride = 2 * (n + 1);  // floats from texel column i to i + 1 (pairs), at every level
   const D4 offset = splat(2147483648.0), half = splat(0.5), zero = splat(0.0), size = splat(static_cast<double>(n));
-  // The current tile (cursor_), and where its first texel lies as the shifted texel
-  // coordinates below count it (exact in doubles).
-  const int level = cursor_.level;
-  const float* data = cursor_.data;
-  if (data == nullptr) return 0;
-  const D4 inv = splat(inv_texel_[static_cast<std::size_t>(level)]);
-  const D4 first_x = splat(2147483648.0 + static_cast<double>(cursor_.origin_x));
-  const D4 first_y = splat(2147483648.0 + static_cast<double>(cursor_.origin_y));
-  int g = 0;
-  for (; g < groups; ++g, x += 4, y += 4, out += 4) {
-    const Lod& lod = lods[g];
-    if (lod.level != level) break;
+  const LevelTile* tiles = level_tiles_.data();
+  int k = 0;
+  for (; k + 4 <= count; k += 4, x += 4, y += 4, lods += 4, out += 4) {
+    // Each lane's level's current tile.
+    const LevelTile& c0 = tiles[lods[0].level];
+    const LevelTile& c1 = tiles[lods[1].level];
+    const LevelTile& c2 = tiles[lods[2].level];
+    const LevelTile& c3 = tiles[lods[3].level];
+    if (c0.data == nullptr || c1.data == nullptr || c2.data == nullptr || c3.data == nullptr) break;
+    const D4 inv = {c0.inv, c1.inv, c2.inv, c3.inv};
+    const D4 first_x = {c0.first_x, c1.first_x, c2.first_x, c3.first_x};
+    const D4 first_y = {c0.first_y, c1.first_y, c2.first_y, c3.first_y};
     // (In halves: callers store their points two at a time, and a load of the whole from two
     // stores would wait for both to reach the cache.)
     const D4 px = join(load2(x), load2(x + 2)), py = join(load2(y), load2(y + 2));
@@ -82,12 +82,14 @@ int Terrain::Sampler::albedos4Lanes(const double* x, const double* y, const Lod*
     const D4 fx = sx - fl_x, fy = sy - fl_y;
     const J4 li = __builtin_convertvector(lx, J4), lj = __builtin_convertvector(ly, J4);
     const J4 off = li * stride + 2 * lj;
+    const float* const d0 = c0.data + off[0];
+    const float* const d1 = c1.data + off[1];
+    const float* const d2 = c2.data + off[2];
+    const float* const d3 = c3.data + off[3];
     // Lane l's two columns of pairs, {(i, j), (i, j + 1)} and {(i + 1, j), (i + 1, j + 1)}, as
     // bilinearPair reads them; lanes 0 and 1 in the halves of one 8-vector, 2 and 3 in another.
-    const F8 r0_01 = join(load4(data + off[0]), load4(data + off[1]));
-    const F8 r1_01 = join(load4(data + off[0] + stride), load4(data + off[1] + stride));
-    const F8 r0_23 = join(load4(data + off[2]), load4(data + off[3]));
-    const F8 r1_23 = join(load4(data + off[2] + stride), load4(data + off[3] + stride));
+    const F8 r0_01 = join(load4(d0), load4(d1)), r1_01 = join(load4(d0 + stride), load4(d1 + stride));
+    const F8 r0_23 = join(load4(d2), load4(d3)), r1_23 = join(load4(d2 + stride), load4(d3 + stride));
     const F4 a = __builtin_convertvector(fx, F4), b = __builtin_convertvector(fy, F4);
     const F8 a01 = {a[0], a[0], a[0], a[0], a[1], a[1], a[1], a[1]};
     const F8 a23 = {a[2], a[2], a[2], a[2], a[3], a[3], a[3], a[3]};
@@ -100,31 +102,36 @@ int Terrain::Sampler::albedos4Lanes(const double* x, const double* y, const Lod*
     const F8 v = top + bb * (bot - top);
     const F4 v0 = {v[0], v[2], v[4], v[6]}, v1 = {v[1], v[3], v[5], v[7]};
     // A weight of 0 for the coarser level where it is not blended in, as lookUp does.
-    const float blend = lod.two ? lod.blend : 0.f;
-    const F4 result = v0 + F4{blend, blend, blend, blend} * (v1 - v0);
+    const F4 blend = {lods[0].two ? lods[0].blend : 0.f, lods[1].two ? lods[1].blend : 0.f,
+                      lods[2].two ? lods[2].blend : 0.f, lods[3].two ? lods[3].blend : 0.f};
+    const F4 result = v0 + blend * (v1 - v0);
     std::memcpy(out, &result, sizeof result);
   }
-  return g;
+  return k;
 }
 
 #pragma GCC pop_options
 
 #else  // not x86-64: one by one
 
-int Terrain::Sampler::albedos4Lanes(const double*, const double*, const Lod*, int, float*) { return 0; }
+int Terrain::Sampler::albedosLanes(const double*, const double*, const Lod*, int, float*) { return 0; }
 
 #endif
 
 // (Outside the AVX2 code: albedos() is compiled for every CPU.)
-void Terrain::Sampler::albedos4(const double* x, const double* y, const Lod* lods, int groups, float* out) {
+void Terrain::Sampler::albedosEach(const double* x, const double* y, const Lod* lods, int count, float* out) {
   const bool lanes = packets_ && packetMarchAvailable();
-  for (int g = 0; g < groups;) {
-    // As many groups as lie in the current tile in lanes, then the next one by one (which takes
-    // its tile as the current one).
-    if (lanes) g += albedos4Lanes(x + 4 * g, y + 4 * g, lods + g, groups - g, out + 4 * g);
-    if (g == groups) break;
-    lookUp<true>(x + 4 * g, y + 4 * g, 4, lods[g], out + 4 * g);
-    ++g;
+  for (int k = 0; k < count;) {
+    // As many fours as lie in their levels' current tiles in lanes, then the next point one by
+    // one, whose tile becomes its level's current one.
+    if (lanes) k += albedosLanes(x + k, y + k, lods + k, count - k, out + k);
+    if (k == count) break;
+    lookUp<true>(x + k, y + k, 1, lods[k], out + k);
+    LevelTile& c = level_tiles_[static_cast<std::size_t>(cursor_.level)];
+    c.first_x = 2147483648.0 + static_cast<double>(cursor_.origin_x);
+    c.first_y = 2147483648.0 + static_cast<double>(cursor_.origin_y);
+    c.data = cursor_.data;
+    ++k;
   }
 }
 
