@@ -22,15 +22,15 @@ std::uint32_t bitsOf(float x) {
 
 }  // namespace
 
-// albedosEach gives albedo()'s values to the bit, for four points in one tile (looked up together
-// once the tile is the sampler's current one) and across a tile's edge (one by one), at levels
-// blended with the next one and not.
+// albedosEach gives albedo()'s values to the bit, for four points in one tile (looked up
+// together once it is the current tile of their levels) and across a tile's edge (one by one),
+// at one level or several, blended with the next one and not.
 TEST(FlatLanes, FourLookupsAreTheOneByOnes) {
   auto scene = analyticScene(7);
   const Terrain& terrain = *scene->ground;
   Terrain::Sampler sampler(terrain), each(terrain);
   each.setPacketMarch(false);
-  long checked = 0, differ = 0;
+  long checked = 0, differ = 0, levels_apart = 0;
   for (const double footprint : {3e-4, 9e-4, 1.3e-3, 6e-3, 0.03}) {
     const Terrain::Sampler::Lod lod = sampler.lodFor(footprint);
     const double step = 0.5 * footprint;  // sub-samples half a footprint apart
@@ -41,18 +41,25 @@ TEST(FlatLanes, FourLookupsAreTheOneByOnes) {
         const double xs[4] = {x0, x0 + step, x0 + 0.3 * step, x0 + 1.2 * step};
         const double ys[4] = {y0, y0 + 0.2 * step, y0 + step, y0 + 0.9 * step};
         float first[4], again[4], one[4];
-        const Terrain::Sampler::Lod lods[4] = {lod, lod, lod, lod};
+        // Every other group with each point at its own footprint (a ground pixel's sub-samples,
+        // each seeing its own slope): up to three levels in one group.
+        const bool mixed = static_cast<int>(std::lround(x0 / 0.0131)) % 2 != 0;
+        Terrain::Sampler::Lod lods[4] = {lod, lod, lod, lod};
+        if (mixed)
+          for (int k = 1; k < 4; ++k) lods[k] = sampler.lodFor(footprint * (1.0 + 0.9 * k));
         sampler.albedosEach(xs, ys, lods, 4, first);  // from the last group's tile: mostly one by one
         sampler.albedosEach(xs, ys, lods, 4, again);  // now from this group's tile: together
         each.albedosEach(xs, ys, lods, 4, one);
         for (int k = 0; k < 4; ++k) {
-          const float ref = each.albedo(xs[k], ys[k], lod);
+          const float ref = each.albedo(xs[k], ys[k], lods[k]);
+          levels_apart += mixed && lods[k].level != lods[0].level;
           differ += bitsOf(first[k]) != bitsOf(ref) || bitsOf(again[k]) != bitsOf(ref) || bitsOf(one[k]) != bitsOf(ref);
           ++checked;
         }
       }
   }
   EXPECT_GT(checked, 20000);
+  EXPECT_GT(levels_apart, checked / 8);
   EXPECT_EQ(differ, 0) << differ << " of " << checked << " lookups differ";
 }
 
