@@ -60,15 +60,26 @@ int Terrain::Sampler::albedosLanes(const double* x, const double* y, const Lod* 
   const LevelTile* tiles = level_tiles_.data();
   int k = 0;
   for (; k + 4 <= count; k += 4, x += 4, y += 4, lods += 4, out += 4) {
-    // Each lane's level's current tile.
-    const LevelTile& c0 = tiles[lods[0].level];
-    const LevelTile& c1 = tiles[lods[1].level];
-    const LevelTile& c2 = tiles[lods[2].level];
-    const LevelTile& c3 = tiles[lods[3].level];
-    if (c0.data == nullptr || c1.data == nullptr || c2.data == nullptr || c3.data == nullptr) break;
-    const D4 inv = {c0.inv, c1.inv, c2.inv, c3.inv};
-    const D4 first_x = {c0.first_x, c1.first_x, c2.first_x, c3.first_x};
-    const D4 first_y = {c0.first_y, c1.first_y, c2.first_y, c3.first_y};
+    // Each lane's level's current tile (one for all four where they share their level, as a
+    // flat pixel's sub-samples do).
+    const int l0 = lods[0].level;
+    const LevelTile& c0 = tiles[l0];
+    const bool one_level = lods[1].level == l0 && lods[2].level == l0 && lods[3].level == l0;
+    const LevelTile& c1 = one_level ? c0 : tiles[lods[1].level];
+    const LevelTile& c2 = one_level ? c0 : tiles[lods[2].level];
+    const LevelTile& c3 = one_level ? c0 : tiles[lods[3].level];
+    D4 inv, first_x, first_y;
+    if (one_level) {
+      if (c0.data == nullptr) break;
+      inv = splat(c0.inv);
+      first_x = splat(c0.first_x);
+      first_y = splat(c0.first_y);
+    } else {
+      if (c0.data == nullptr || c1.data == nullptr || c2.data == nullptr || c3.data == nullptr) break;
+      inv = D4{c0.inv, c1.inv, c2.inv, c3.inv};
+      first_x = D4{c0.first_x, c1.first_x, c2.first_x, c3.first_x};
+      first_y = D4{c0.first_y, c1.first_y, c2.first_y, c3.first_y};
+    }
     // (In halves: callers store their points two at a time, and a load of the whole from two
     // stores would wait for both to reach the cache.)
     const D4 px = join(load2(x), load2(x + 2)), py = join(load2(y), load2(y + 2));
