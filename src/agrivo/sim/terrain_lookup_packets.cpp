@@ -18,9 +18,10 @@ namespace agrivo::sim {
 
 // Compiled for AVX2 and called only where the CPU has it (packetMarchAvailable); the vectors
 // stay inside this file, so the ABI GCC warns about (AVX vectors without AVX) is not used.
-// It calls no inline function of the sampler or the standard library but the vector's
-// element access (inlined): an out-of-line copy compiled for AVX2 could be the one the linker
-// keeps for the whole program.
+// It calls no inline function of the sampler or the standard library but std::vector's
+// data() (inlined, also at -O1 under the sanitizers): an out-of-line copy compiled for AVX2
+// could be the one the linker keeps for the whole program. (albedosEach, below the AVX2 code,
+// calls lookUp; at -O1 its out-of-line copy is compiled here for every CPU.)
 #pragma GCC diagnostic ignored "-Wpsabi"
 #pragma GCC push_options
 #pragma GCC target("avx2")
