@@ -13,6 +13,7 @@
 #include "agrivo/core/check.h"
 #include "agrivo/core/error.h"
 #include "agrivo/sim/flat_row_packets.h"
+#include "agrivo/sim/ground_row_packets.h"
 
 namespace agrivo::sim {
 namespace {
@@ -228,7 +229,8 @@ void Renderer::groundHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs,
 template <class SunVisibility>
 [[gnu::noinline]] void Renderer::renderGroundRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v,
                                                  Terrain::Sampler& sampler, const GroundRaster* raster,
-                                                 const SunVisibility& sun_visibility, float* dst) const {
+                                                 const SunVisibility& sun_visibility, bool unshadowed,
+                                                 float* dst) const {
   const Scene& sc = *scene_;
   const int ss = options_.supersampling;
   const int nss = ss * ss;
@@ -289,12 +291,40 @@ template <class SunVisibility>
   // many cells, rather than in a pixel's two rows (2-3 % fewer instructions). Where the raster
   // finds most of them, pixel by pixel (its tables are in that order).
   const bool by_rows = raster == nullptr && all_rays_valid_;
+  // By sub-sample rows with 2x2 sub-samples and no shadows, the rays are set up and their
+  // lights prepared four at a time in vector lanes where the CPU can (ground_row_packets.h:
+  // the same values); otherwise one by one.
+  const bool lanes = by_rows && nss == 4 && unshadowed && options_.packet_march &&
+                     Terrain::Sampler::packetMarchAvailable();
+  GroundRowLanes row;
+  Eigen::Vector3f cam_rays[kChunk];
+  if (lanes) {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) row.r[3 * i + j] = R(i, j);
+    for (int i = 0; i < 3; ++i) {
+      row.o[i] = o[i];
+      row.to_sun[i] = to_sun[i];
+    }
+    row.max_range = max_range;
+    row.ambient = ambient;
+    row.sun = sun;
+  }
   const std::size_t pix0 = static_cast<std::size_t>(v) * W;
   for (int u0 = 0; u0 < W; u0 += group) {
     const int u1 = std::min(W, u0 + group);
     const int row_rays = (u1 - u0) * ss;  // rays of one sub-sample row of the group (by_rows)
     int n = 0;
-    if (by_rows) {
+    if (lanes) {
+      for (int sy = 0; sy < ss; ++sy)
+        for (int u = u0; u < u1; ++u) {
+          const std::size_t pix = pix0 + static_cast<std::size_t>(u);
+          for (int sx = 0; sx < ss; ++sx, ++n) {
+            cam_rays[n] = rays_s_[pix * nss + sy * ss + sx];
+            angle[n] = pixel_angle_[pix];
+          }
+        }
+      setUpRaysLanes(row, cam_rays, angle, n, dirs, footprint_angle, t1);
+    } else if (by_rows) {
       for (int sy = 0; sy < ss; ++sy)
         for (int u = u0; u < u1; ++u) {
           const std::size_t pix = pix0 + static_cast<std::size_t>(u);
@@ -313,7 +343,10 @@ template <class SunVisibility>
       first[u1 - u0] = n;
     }
     groundHits(o, dirs, footprint_angle, t1, n, sampler, raster, samples, g);
-    shadeHits(n);
+    if (lanes)
+      sampler.albedosEach(px, py, lods, shadeHitsLanes(row, g, dirs, angle, n, sampler, hit, irr, px, py, lods), albedo);
+    else
+      shadeHits(n);
     for (int u = u0; u < u1; ++u) {
       // The sub-samples in the order castRays and shade sum them.
       double sum = 0.0;
@@ -574,9 +607,9 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
     }
     if (sc.boxes.empty()) {
       if (casters.empty())
-        renderGroundRow(R, o, v, sampler, raster, [](const Eigen::Vector3d&) { return 1.0; }, dst);
+        renderGroundRow(R, o, v, sampler, raster, [](const Eigen::Vector3d&) { return 1.0; }, true, dst);
       else
-        renderGroundRow(R, o, v, sampler, raster, sunVisibility, dst);
+        renderGroundRow(R, o, v, sampler, raster, sunVisibility, false, dst);
       continue;
     }
     for (int u0 = 0; u0 < W; u0 += group) {

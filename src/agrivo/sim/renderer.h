@@ -93,9 +93,11 @@ class Renderer {
   /// A height field and no boxes: the image row v, its rays cast and shaded as castRays and
   /// renderRows's shade do it (the same operations, so the same image), without the general
   /// hit records between them.
+  /// unshadowed: sun_visibility is 1 everywhere (no shadow casters).
   template <class SunVisibility>
   void renderGroundRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v, Terrain::Sampler& sampler,
-                       const GroundRaster* raster, const SunVisibility& sun_visibility, float* dst) const;
+                       const GroundRaster* raster, const SunVisibility& sun_visibility, bool unshadowed,
+                       float* dst) const;
   /// Flat ground and no boxes: the image row v, lit by irradiance(x, y), which is
   /// constant_irradiance everywhere where that is >= 0.
   template <class Irradiance>

@@ -1,13 +1,16 @@
-// Flat ground in vector lanes: a pixel's four sub-samples looked up together
-// (Terrain::Sampler::albedosEach) and a flat row's pixels rendered four rays at a time
-// (renderFlatRowLanes), against the one-by-one code they stand in for.
+// The renderer's work in vector lanes against the one-by-one code it stands in for: texture
+// lookups four points at a time (Terrain::Sampler::albedosEach), flat rows four rays at a time
+// (renderFlatRowLanes), and a height-field row's rays and lights four at a time
+// (setUpRaysLanes, shadeHitsLanes).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
+#include <random>
 #include <vector>
 
 #include "agrivo/sim/flat_row_packets.h"
+#include "agrivo/sim/ground_row_packets.h"
 #include "agrivo/sim/material_library.h"
 #include "render_fixtures.h"
 
@@ -172,6 +175,94 @@ TEST(FlatLanes, FramesAreTheOneByOnes) {
         const cv::Mat b = Renderer(scene, rig.cam, rig.mount, off).renderRadiance(pose, 0);
         EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << name << ", " << rig.name << ", yaw " << yaw;
       }
+  }
+}
+
+// A height-field row's rays set up and its hits' lights prepared in lanes are what
+// renderGroundRow computes one by one (with Eigen, as castRays and shade do), to the bit, also
+// for a count that is not a multiple of four and for rays that miss.
+TEST(GroundLanes, RaysAndLightsAreTheOneByOnes) {
+  if (!Terrain::Sampler::packetMarchAvailable()) GTEST_SKIP() << "no AVX2 here: every ray is done one by one";
+  auto scene = materialScene("soil");
+  Terrain::Sampler sampler(*scene->ground);
+  const SE3d T_ws = SE3d::fromYaw(0.7, {2.1, -1.3, 0.0}) * monoMount();
+  const Eigen::Matrix3d R = T_ws.rotation();
+  const Eigen::Vector3d o = T_ws.translation();
+  const Eigen::Vector3d to_sun = Eigen::Vector3d(0.3, -0.5, 0.8).normalized();
+  GroundRowLanes row;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) row.r[3 * i + j] = R(i, j);
+  for (int i = 0; i < 3; ++i) {
+    row.o[i] = o[i];
+    row.to_sun[i] = to_sun[i];
+  }
+  row.max_range = 12.0;
+  row.ambient = 0.27;
+  row.sun = 0.81;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  constexpr int n = 61;
+  Eigen::Vector3f r[n];
+  double angle[n];
+  Terrain::Sampler::SurfaceHit g[n];
+  for (int i = 0; i < n; ++i) {
+    r[i] = Eigen::Vector3f(static_cast<float>(0.6 * uni(rng)), static_cast<float>(0.5 * uni(rng)), 1.f).normalized();
+    angle[i] = 9e-4 * (1.0 + 0.3 * uni(rng));
+    g[i].t = i % 7 == 3 ? -1.0 : (i % 11 == 5 ? 20.0 : 0.9 + 2.0 * (1.0 + uni(rng)));  // some miss
+    g[i].dzdx = 0.8 * uni(rng);
+    g[i].dzdy = 0.8 * uni(rng);
+  }
+  Eigen::Vector3d dirs[n];
+  double fa[n], t1[n], irr[n], px[n], py[n];
+  int hit[n];
+  Terrain::Sampler::Lod lods[n];
+  ASSERT_TRUE(setUpRaysLanes(row, r, angle, n, dirs, fa, t1));
+  const int m = shadeHitsLanes(row, g, dirs, angle, n, sampler, hit, irr, px, py, lods);
+  auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  int hits = 0, differ = 0;
+  for (int i = 0; i < n; ++i) {
+    // renderGroundRow's one-by-one set-up and lights.
+    const Eigen::Vector3d d = R * r[i].cast<double>();
+    differ += !same(dirs[i].x(), d.x()) + !same(dirs[i].y(), d.y()) + !same(dirs[i].z(), d.z());
+    differ += !same(fa[i], angle[i] / std::sqrt(std::max(-d.z(), 1e-3)));
+    differ += !same(t1[i], d.z() < -1e-12 ? row.max_range : -1.0);
+    const double t = g[i].t;
+    if (!(t > 0.0 && t < row.max_range)) {
+      differ += hit[i] != -1;
+      continue;
+    }
+    ASSERT_EQ(hit[i], hits) << "ray " << i;
+    const double inv_len = 1.0 / std::sqrt(g[i].dzdx * g[i].dzdx + g[i].dzdy * g[i].dzdy + 1.0);
+    const Eigen::Vector3d nrm(-g[i].dzdx * inv_len, -g[i].dzdy * inv_len, inv_len);
+    const Eigen::Vector3d p = o + t * d;
+    differ += !same(irr[i], row.ambient + row.sun * std::max(0.0, nrm.dot(to_sun)) * 1.0);
+    const double cos_inc = std::max(std::fabs(nrm.dot(d)), 1e-3);
+    const Terrain::Sampler::Lod lod = sampler.lodFor(t * angle[i] / std::sqrt(cos_inc));
+    differ += lods[hits].level != lod.level || bitsOf(lods[hits].blend) != bitsOf(lod.blend) || lods[hits].two != lod.two;
+    differ += !same(px[hits], p.x()) + !same(py[hits], p.y());
+    ++hits;
+  }
+  EXPECT_EQ(m, hits);
+  EXPECT_GT(hits, n / 2);
+  EXPECT_LT(hits, n);
+  EXPECT_EQ(differ, 0);
+}
+
+// Frames over relief seen by the tilted camera, whose rows go by sub-sample rows (set up and lit
+// in lanes), are the one-by-one code's to the bit, pixel for pixel.
+TEST(GroundLanes, FramesAreTheOneByOnes) {
+  const Camera cam = monoCamera().scaled(160, 120);
+  for (const char* name : {"gravel", "sugar_beet_weeds_uneven"}) {
+    auto scene = materialScene(name);
+    ASSERT_FALSE(scene->ground->isFlat()) << name;
+    for (const double yaw : {0.4, 3.6}) {
+      RenderOptions on, off;
+      off.packet_march = false;
+      const SE3d pose = SE3d::fromYaw(yaw, {1.1, 0.6, 0.0});
+      const cv::Mat a = Renderer(scene, cam, monoMount(), on).renderRadiance(pose, 0);
+      const cv::Mat b = Renderer(scene, cam, monoMount(), off).renderRadiance(pose, 0);
+      EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << name << ", yaw " << yaw;
+    }
   }
 }
 
