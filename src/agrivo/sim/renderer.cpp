@@ -323,6 +323,8 @@ template <class SunVisibility>
             angle[n] = pixel_angle_[pix];
           }
         }
+      // (samples[] is left unset: groundHits reads it only with a raster, and the rows go by
+      // sub-sample rows only without one.)
       setUpRaysLanes(row, cam_rays, angle, n, dirs, footprint_angle, t1);
     } else if (by_rows) {
       for (int sy = 0; sy < ss; ++sy)
