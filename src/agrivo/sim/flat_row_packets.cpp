@@ -29,25 +29,7 @@ namespace agrivo::sim {
 #include "agrivo/sim/packet_math.h"
 
 namespace agrivo::sim {
-namespace {
-
-// The x, y and z of a pixel's four rays (12 floats) as 4-vectors of doubles.
-inline void loadRays(const Eigen::Vector3f* r, D4* x, D4* y, D4* z) {
-  static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "a Vector3f is its three floats");
-  const char* p = reinterpret_cast<const char*>(r);
-  F4 a, b, c;  // {x0 y0 z0 x1}, {y1 z1 x2 y2}, {z2 x3 y3 z3}
-  std::memcpy(&a, p, sizeof a);
-  std::memcpy(&b, p + sizeof a, sizeof b);
-  std::memcpy(&c, p + 2 * sizeof a, sizeof c);
-  const F4 fx = __builtin_shuffle(__builtin_shuffle(a, b, J4{0, 3, 6, 0}), c, J4{0, 1, 2, 5});
-  const F4 fy = __builtin_shuffle(__builtin_shuffle(a, b, J4{1, 4, 7, 0}), c, J4{0, 1, 2, 6});
-  const F4 fz = __builtin_shuffle(__builtin_shuffle(a, b, J4{2, 5, 0, 0}), c, J4{0, 1, 4, 7});
-  *x = __builtin_convertvector(fx, D4);
-  *y = __builtin_convertvector(fy, D4);
-  *z = __builtin_convertvector(fz, D4);
-}
-
-}  // namespace
+static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "a Vector3f is its three floats");
 
 int renderFlatRowLanes(const FlatRowLanes& row, Terrain::Sampler& sampler, float* dst, int* left) {
   if (!Terrain::Sampler::packetMarchAvailable()) return -1;
@@ -69,8 +51,8 @@ int renderFlatRowLanes(const FlatRowLanes& row, Terrain::Sampler& sampler, float
     const int u1 = u0 + kChunk < row.width ? u0 + kChunk : row.width;
     int m = 0;
     for (int u = u0; u < u1; ++u) {
-      D4 rx, ry, rz;
-      loadRays(row.rays + 4 * static_cast<std::size_t>(u), &rx, &ry, &rz);
+      D4 rx, ry, rz;  // the pixel's four rays
+      loadTriples(reinterpret_cast<const float*>(row.rays + 4 * static_cast<std::size_t>(u)), &rx, &ry, &rz);
       const D4 dz = r20 * rx + r21 * ry + r22 * rz;
       const D4 t = dz0 / dz;
       // (A ray outside the lens model has NaN components: no hit.)

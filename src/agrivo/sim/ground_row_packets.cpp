@@ -32,17 +32,7 @@ namespace agrivo::sim {
 namespace agrivo::sim {
 namespace {
 
-// Four consecutive triples of doubles (12 doubles: a Vector3d or a SurfaceHit each) as three
-// 4-vectors, and back.
-inline void loadTriples(const double* p, D4* a, D4* b, D4* c) {
-  D4 u, v, w;  // {a0 b0 c0 a1}, {b1 c1 a2 b2}, {c2 a3 b3 c3}
-  std::memcpy(&u, p, sizeof u);
-  std::memcpy(&v, p + 4, sizeof v);
-  std::memcpy(&w, p + 8, sizeof w);
-  *a = __builtin_shuffle(__builtin_shuffle(u, v, I4{0, 3, 6, 0}), w, I4{0, 1, 2, 5});
-  *b = __builtin_shuffle(__builtin_shuffle(u, v, I4{1, 4, 7, 0}), w, I4{0, 1, 2, 6});
-  *c = __builtin_shuffle(__builtin_shuffle(u, v, I4{2, 5, 0, 0}), w, I4{0, 1, 4, 7});
-}
+// Four triples of doubles (see loadTriples) written back.
 inline void storeTriples(double* p, D4 a, D4 b, D4 c) {
   const D4 u = {a[0], b[0], c[0], a[1]}, v = {b[1], c[1], a[2], b[2]}, w = {c[2], a[3], b[3], c[3]};
   std::memcpy(p, &u, sizeof u);
@@ -50,7 +40,6 @@ inline void storeTriples(double* p, D4 a, D4 b, D4 c) {
   std::memcpy(p + 8, &w, sizeof w);
 }
 
-static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "a Vector3d is its three doubles");
 static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "a Vector3f is its three floats");
 static_assert(sizeof(Terrain::Sampler::SurfaceHit) == 3 * sizeof(double), "a SurfaceHit is its three doubles");
 
@@ -68,14 +57,8 @@ bool setUpRaysLanes(const GroundRowLanes& row, const Eigen::Vector3f* r, const d
   double* out = reinterpret_cast<double*>(dirs);
   int i = 0;
   for (; i + 4 <= n; i += 4) {
-    const float* f = rays + 3 * i;
-    F4 a, b, c;  // {x0 y0 z0 x1}, {y1 z1 x2 y2}, {z2 x3 y3 z3}
-    std::memcpy(&a, f, sizeof a);
-    std::memcpy(&b, f + 4, sizeof b);
-    std::memcpy(&c, f + 8, sizeof c);
-    const D4 rx = __builtin_convertvector(__builtin_shuffle(__builtin_shuffle(a, b, J4{0, 3, 6, 0}), c, J4{0, 1, 2, 5}), D4);
-    const D4 ry = __builtin_convertvector(__builtin_shuffle(__builtin_shuffle(a, b, J4{1, 4, 7, 0}), c, J4{0, 1, 2, 6}), D4);
-    const D4 rz = __builtin_convertvector(__builtin_shuffle(__builtin_shuffle(a, b, J4{2, 5, 0, 0}), c, J4{0, 1, 4, 7}), D4);
+    D4 rx, ry, rz;
+    loadTriples(rays + 3 * i, &rx, &ry, &rz);
     const D4 dx = (r00 * rx + r01 * ry) + r02 * rz;
     const D4 dy = (r10 * rx + r11 * ry) + r12 * rz;
     const D4 dz = r20 * rx + (r21 * ry + r22 * rz);

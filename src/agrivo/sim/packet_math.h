@@ -45,20 +45,30 @@ inline D4 vcopysign(D4 mag, D4 sign) {
               ((I4)sign & splatI(static_cast<std::int64_t>(0x8000000000000000ull))));
 }
 
-// firstBilinearRoot (bilinear_root.h) lane by lane: the same operations, the branches taken
-// as selects.
-inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
-  const D4 zero = splat(0.0), minus_one = splat(-1.0);
+// The first part of firstBilinearRoot (bilinear_root.h) lane by lane: where the ray is below
+// the surface again within [0, len] (hi: the cell's exit, or the vertex of a convex f that dips
+// below zero before it, f_hi = f(hi)), and the lanes where it is not (none: no root there).
+struct RootBracket {
+  D4 hi, f_hi;
+  I4 none;
+};
+inline RootBracket bracketBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
+  const D4 zero = splat(0.0);
   auto f = [&](D4 tau) { return f0 + tau * (f1 + tau * f2); };
-  D4 hi = len;
-  D4 f_hi = f(len);
-  const I4 above = ~(f_hi <= zero);
+  const D4 f_len = f(len);
+  const I4 above = ~(f_len <= zero);
   const D4 tv = -f1 / (splat(2.0) * f2);
   const D4 f_v = f(tv);
   const I4 dips = (f2 > zero) & (tv > zero) & (tv < len) & (f_v <= zero);
-  const I4 none = above & ~dips;
-  hi = above ? tv : hi;
-  f_hi = above ? f_v : f_hi;
+  return {above ? tv : len, above ? f_v : f_len, above & ~dips};
+}
+
+// The rest of firstBilinearRoot lane by lane, from a bracket: the same operations, the
+// branches taken as selects.
+inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, const RootBracket& bracket) {
+  const D4 zero = splat(0.0), minus_one = splat(-1.0);
+  const D4 hi = bracket.hi, f_hi = bracket.f_hi;
+  const I4 none = bracket.none;
   const I4 quadratic = vabs(f2) * hi * hi > splat(1e-9) * (vabs(f0) + vabs(f_hi));
   const D4 disc = vmax(zero, f1 * f1 - splat(4.0) * f2 * f0);
   // (vsqrtpd: correctly rounded, as std::sqrt is, lane by lane; disc >= 0, so no errno path.)
@@ -75,6 +85,11 @@ inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
   D4 tau = quadratic & (best < splat(kInf)) ? clamped : minus_one;
   tau = tau >= zero ? tau : f0 * hi / (f0 - f_hi);
   return none ? minus_one : tau;
+}
+
+// firstBilinearRoot lane by lane.
+inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
+  return firstBilinearRoots(f0, f1, f2, bracketBilinearRoots(f0, f1, f2, len));
 }
 
 // The corner heights of four lanes' bilinear cells: lane l's cell has its corner (i, j) at c[l]
@@ -141,18 +156,32 @@ inline void storeHits(Terrain::Sampler::SurfaceHit* out, I4 hit, D4 t, D4 dzdx, 
   std::memcpy(p + 2 * sizeof o0, &o2, sizeof o2);
 }
 
-// The x, y and z of four consecutive directions (12 doubles) as three 4-vectors, moved, not
-// computed.
+// Four consecutive triples (12 values: the x, y and z of four Vector3d, the t, dzdx and dzdy
+// of four SurfaceHits, ...) as three 4-vectors of doubles, moved, not computed; of floats
+// (four Vector3f), widened to doubles exactly.
+inline void loadTriples(const double* p, D4* a, D4* b, D4* c) {
+  D4 u, v, w;  // {a0 b0 c0 a1}, {b1 c1 a2 b2}, {c2 a3 b3 c3}
+  std::memcpy(&u, p, sizeof u);
+  std::memcpy(&v, p + 4, sizeof v);
+  std::memcpy(&w, p + 8, sizeof w);
+  *a = __builtin_shuffle(__builtin_shuffle(u, v, I4{0, 3, 6, 0}), w, I4{0, 1, 2, 5});
+  *b = __builtin_shuffle(__builtin_shuffle(u, v, I4{1, 4, 7, 0}), w, I4{0, 1, 2, 6});
+  *c = __builtin_shuffle(__builtin_shuffle(u, v, I4{2, 5, 0, 0}), w, I4{0, 1, 4, 7});
+}
+inline void loadTriples(const float* p, D4* a, D4* b, D4* c) {
+  F4 u, v, w;
+  std::memcpy(&u, p, sizeof u);
+  std::memcpy(&v, p + 4, sizeof v);
+  std::memcpy(&w, p + 8, sizeof w);
+  *a = __builtin_convertvector(__builtin_shuffle(__builtin_shuffle(u, v, J4{0, 3, 6, 0}), w, J4{0, 1, 2, 5}), D4);
+  *b = __builtin_convertvector(__builtin_shuffle(__builtin_shuffle(u, v, J4{1, 4, 7, 0}), w, J4{0, 1, 2, 6}), D4);
+  *c = __builtin_convertvector(__builtin_shuffle(__builtin_shuffle(u, v, J4{2, 5, 0, 0}), w, J4{0, 1, 4, 7}), D4);
+}
+
+// The x, y and z of four consecutive directions as three 4-vectors.
 static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "a Vector3d is its three doubles");
 inline void loadDirs(const Eigen::Vector3d* d, D4* x, D4* y, D4* z) {
-  const char* p = reinterpret_cast<const char*>(d);
-  D4 a, b, c;  // {x0 y0 z0 x1}, {y1 z1 x2 y2}, {z2 x3 y3 z3}
-  std::memcpy(&a, p, sizeof a);
-  std::memcpy(&b, p + sizeof a, sizeof b);
-  std::memcpy(&c, p + 2 * sizeof a, sizeof c);
-  *x = __builtin_shuffle(__builtin_shuffle(a, b, I4{0, 3, 6, 0}), c, I4{0, 1, 2, 5});
-  *y = __builtin_shuffle(__builtin_shuffle(a, b, I4{1, 4, 7, 0}), c, I4{0, 1, 2, 6});
-  *z = __builtin_shuffle(__builtin_shuffle(a, b, I4{2, 5, 0, 0}), c, I4{0, 1, 4, 7});
+  loadTriples(reinterpret_cast<const double*>(d), x, y, z);
 }
 
 }  // namespace

@@ -370,7 +370,7 @@ template <class SunVisibility>
 template <class Irradiance>
 [[gnu::noinline]] void Renderer::renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v,
                              Terrain::Sampler& sampler, const Irradiance& irradiance, double constant_irradiance,
-                             float* dst) const {
+                             int* left, float* dst) const {
   const Scene& sc = *scene_;
   const int ss = options_.supersampling;
   const int nss = ss * ss;
@@ -474,13 +474,9 @@ template <class Irradiance>
     lanes.max_range = max_range;
     lanes.irradiance = constant_irradiance;
     lanes.inv_n = inv_n;
-    std::vector<int> left(static_cast<std::size_t>(W));
-    const int n_left = renderFlatRowLanes(lanes, sampler, dst, left.data());
+    const int n_left = renderFlatRowLanes(lanes, sampler, dst, left);
     if (n_left >= 0) {
-      for (int i = 0; i < n_left; ++i) {
-        const int u = left[static_cast<std::size_t>(i)];
-        pixel(u, rays + static_cast<std::size_t>(u) * nss);
-      }
+      for (int i = 0; i < n_left; ++i) pixel(left[i], rays + static_cast<std::size_t>(left[i]) * nss);
       return;
     }
   }
@@ -593,17 +589,19 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
   std::vector<RayHit> hits(dirs.size());
   std::vector<std::size_t> samples(dirs.size());
   std::vector<int> first(static_cast<std::size_t>(group + 1));
+  // The columns of a flat row that renderFlatRowLanes leaves to the one-by-one code.
+  std::vector<int> flat_left(flat ? static_cast<std::size_t>(W) : 0);
 
   for (int v = row0; v < row1; ++v) {
     float* dst = out.ptr<float>(v);
     if (flat) {
       if (casters.empty()) {
         renderFlatRow(R, o, v, sampler, [flat_irradiance](double, double) { return flat_irradiance; },
-                      flat_irradiance, dst);
+                      flat_irradiance, flat_left.data(), dst);
       } else {
         renderFlatRow(R, o, v, sampler, [&](double x, double y) {
           return sc.light.ambient + sun_irradiance * sunVisibility({x, y, h0});
-        }, -1.0, dst);
+        }, -1.0, flat_left.data(), dst);
       }
       continue;
     }

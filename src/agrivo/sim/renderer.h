@@ -99,10 +99,10 @@ class Renderer {
                        const GroundRaster* raster, const SunVisibility& sun_visibility, bool unshadowed,
                        float* dst) const;
   /// Flat ground and no boxes: the image row v, lit by irradiance(x, y), which is
-  /// constant_irradiance everywhere where that is >= 0.
+  /// constant_irradiance everywhere where that is >= 0; left: scratch for width columns.
   template <class Irradiance>
   void renderFlatRow(const Eigen::Matrix3d& R, const Eigen::Vector3d& o, int v, Terrain::Sampler& sampler,
-                     const Irradiance& irradiance, double constant_irradiance, float* dst) const;
+                     const Irradiance& irradiance, double constant_irradiance, int* left, float* dst) const;
 
   std::shared_ptr<const Scene> scene_;
   Camera camera_;

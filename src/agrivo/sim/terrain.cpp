@@ -166,7 +166,6 @@ Terrain::Sampler::Sampler(const Terrain& terrain) : terrain_(terrain), slots_(40
   max_level_ = static_cast<double>(terrain.options_.levels - 1);
   last_.resize(static_cast<std::size_t>(terrain.options_.levels));
   level_tiles_.resize(static_cast<std::size_t>(terrain.options_.levels));
-  for (std::size_t l = 0; l < level_tiles_.size(); ++l) level_tiles_[l].inv = inv_texel_[l];
 }
 
 const Terrain::Tile& Terrain::Sampler::fetchSlow(int level, std::int64_t ix, std::int64_t iy) {

@@ -207,11 +207,10 @@ class Terrain {
     Cursor cursor_;
     // Per level, the tile albedosEach looked up last at that level (data == nullptr: none yet):
     // its first texel's coordinates shifted by 2^31, as splitTexel counts them (exact in
-    // doubles), its albedo pairs, and the level's 1 / texel.
+    // doubles), and its albedo pairs.
     struct LevelTile {
       double first_x = 0.0, first_y = 0.0;
       const float* data = nullptr;
-      double inv = 0.0;
     };
     std::vector<LevelTile> level_tiles_;
     std::vector<double> inv_texel_;  ///< 1 / texel size of each level

@@ -59,6 +59,7 @@ int Terrain::Sampler::albedosLanes(const double* x, const double* y, const Lod* 
   const int stride = 2 * (n + 1);  // floats from texel column i to i + 1 (pairs), at every level
   const D4 offset = splat(2147483648.0), half = splat(0.5), zero = splat(0.0), size = splat(static_cast<double>(n));
   const LevelTile* tiles = level_tiles_.data();
+  const double* inv_texel = inv_texel_.data();
   int k = 0;
   for (; k + 4 <= count; k += 4, x += 4, y += 4, lods += 4, out += 4) {
     // Each lane's level's current tile (one for all four where they share their level, as a
@@ -72,12 +73,12 @@ int Terrain::Sampler::albedosLanes(const double* x, const double* y, const Lod* 
     D4 inv, first_x, first_y;
     if (one_level) {
       if (c0.data == nullptr) break;
-      inv = splat(c0.inv);
+      inv = splat(inv_texel[l0]);
       first_x = splat(c0.first_x);
       first_y = splat(c0.first_y);
     } else {
       if (c0.data == nullptr || c1.data == nullptr || c2.data == nullptr || c3.data == nullptr) break;
-      inv = D4{c0.inv, c1.inv, c2.inv, c3.inv};
+      inv = D4{inv_texel[l0], inv_texel[lods[1].level], inv_texel[lods[2].level], inv_texel[lods[3].level]};
       first_x = D4{c0.first_x, c1.first_x, c2.first_x, c3.first_x};
       first_y = D4{c0.first_y, c1.first_y, c2.first_y, c3.first_y};
     }

@@ -161,18 +161,13 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
       const D4 ua = q.px0 + q.ta * q.du - q.ci;
       const D4 wa = q.py0 + q.ta * q.dw - q.cj;
       const CellCrossing x = cellCrossing(v00, v10, v01, v11, ua, wa, oz + q.ta * q.dz, q.dz, q.du, q.dw);
-      // The roots only where a lane may cross: already below (f0 <= 0), below at the cell's
-      // exit, or dipping below in between (firstBilinearRoots' own test, the same operations:
-      // a lane it fails gets no root there), so a step none of whose lanes crosses its cell
-      // skips the square root and divisions.
-      const D4 len = vmax(tb - q.ta, zero);
-      const D4 f_len = x.f0 + len * (x.f1 + len * x.f2);
-      const D4 tv = -x.f1 / (splat(2.0) * x.f2);
-      const D4 f_v = x.f0 + tv * (x.f1 + tv * x.f2);
-      const I4 may = below & ((x.f0 <= zero) | (f_len <= zero) |
-                              ((x.f2 > zero) & (tv > zero) & (tv < len) & (f_v <= zero)));
+      // The roots only where a lane may cross: already below (f0 <= 0), or below again within
+      // the cell (the bracket), so a step none of whose lanes crosses its cell skips the
+      // square root and divisions.
+      const RootBracket bracket = bracketBilinearRoots(x.f0, x.f1, x.f2, vmax(tb - q.ta, zero));
+      const I4 may = below & ((x.f0 <= zero) | ~bracket.none);
       if (any(may)) {
-        const D4 root = firstBilinearRoots(x.f0, x.f1, x.f2, len);
+        const D4 root = firstBilinearRoots(x.f0, x.f1, x.f2, bracket);
         const D4 tau = x.f0 <= zero ? zero : root;
         hit = below & (tau >= zero);
         if (any(hit)) {
