@@ -167,14 +167,16 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
       const RootBracket bracket = bracketBilinearRoots(x.f0, x.f1, x.f2, vmax(tb - q.ta, zero));
       const I4 may = below & ((x.f0 <= zero) | ~bracket.none);
       if (any(may)) {
+        // Each of these lanes crosses its cell, so its march ends here whatever its root:
+        // firstBilinearRoot's tau is 0 where f0 <= 0, and otherwise, with a bracket, a root
+        // clamped into [0, hi] or the chord's f0 hi / (f0 - f_hi), f0 > 0 >= f_hi, never -1.
+        // So the next step waits on the bracket only, not on the square root and divisions.
+        hit = may;
+        q.active &= ~hit;
         const D4 root = firstBilinearRoots(x.f0, x.f1, x.f2, bracket);
         const D4 tau = x.f0 <= zero ? zero : root;
-        hit = below & (tau >= zero);
-        if (any(hit)) {
-          storeHits(hits + q.base, hit, q.ta + tau, (x.e10 + x.kk * (wa + tau * q.dw)) * q.inv,
-                    (x.e01 + x.kk * (ua + tau * q.du)) * q.inv);
-          q.active &= ~hit;
-        }
+        storeHits(hits + q.base, hit, q.ta + tau, (x.e10 + x.kk * (wa + tau * q.dw)) * q.inv,
+                  (x.e01 + x.kk * (ua + tau * q.du)) * q.inv);
       }
     }
     const I4 stepping = cells & ~hit & (tb < q.t_leave);
