@@ -63,6 +63,27 @@ inline RootBracket bracketBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
   return {above ? tv : len, above ? f_v : f_len, above & ~dips};
 }
 
+// bracketBilinearRoots for the lanes of `lanes` that start above the surface (f0 > 0), without
+// its division where none of them can dip: where f(len) <= 0 the bracket is [0, len] as
+// there, and a convex f above zero at both ends dips below it between them only if its
+// vertex -f1 / (2 f2) lies in (0, len) and f1^2 >= 4 f0 f2. Those two are tested first with
+// a relative margin of 1e-6, far wider than the rounding of the quotient and of f at the
+// vertex (a few units of 2^-53), so that a lane which dips by bracketBilinearRoots' own
+// operations always passes them (for heights in metres and steps in texels, whose products
+// are not subnormal); only then is the bracket taken with its division, the same operations.
+// A dip is rare (about 1 in 2000 of the lanes above at both ends, over soil and sand), so
+// the branch is well predicted, and the next step of a march no longer waits on a division.
+// The other lanes' hi and f_hi are len and f(len), not bracketBilinearRoots' (unused there).
+inline RootBracket bracketBilinearRootsUnlessDips(D4 f0, D4 f1, D4 f2, D4 len, I4 lanes) {
+  const D4 zero = splat(0.0);
+  const D4 f_len = f0 + len * (f1 + len * f2);
+  const I4 above = ~(f_len <= zero);
+  const I4 may_dip = lanes & above & (f0 > zero) & (f2 > zero) & (f1 < zero) &
+                     (-f1 <= splat(2.000002) * f2 * len) & (f1 * f1 * splat(1.000001) >= splat(4.0) * f0 * f2);
+  if (any(may_dip)) return bracketBilinearRoots(f0, f1, f2, len);
+  return {len, f_len, above};
+}
+
 // The rest of firstBilinearRoot lane by lane, from a bracket: the same operations, the
 // branches taken as selects.
 inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, const RootBracket& bracket) {

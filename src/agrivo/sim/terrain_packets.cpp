@@ -164,7 +164,7 @@ int Terrain::Sampler::marchPackets(const Eigen::Vector3d& o, const Eigen::Vector
       // The roots only where a lane may cross: already below (f0 <= 0), or below again within
       // the cell (the bracket), so a step none of whose lanes crosses its cell skips the
       // square root and divisions.
-      const RootBracket bracket = bracketBilinearRoots(x.f0, x.f1, x.f2, vmax(tb - q.ta, zero));
+      const RootBracket bracket = bracketBilinearRootsUnlessDips(x.f0, x.f1, x.f2, vmax(tb - q.ta, zero), below);
       const I4 may = below & ((x.f0 <= zero) | ~bracket.none);
       if (any(may)) {
         // Each of these lanes crosses its cell, so its march ends here whatever its root:
