@@ -52,9 +52,12 @@ struct RootBracket {
   D4 hi, f_hi;
   I4 none;
 };
+// f(tau) = f0 + f1 tau + f2 tau^2, in firstBilinearRoot's order (both brackets below take it
+// from here, so their f(len) is the same to the bit).
+inline D4 quadraticAt(D4 f0, D4 f1, D4 f2, D4 tau) { return f0 + tau * (f1 + tau * f2); }
 inline RootBracket bracketBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
   const D4 zero = splat(0.0);
-  auto f = [&](D4 tau) { return f0 + tau * (f1 + tau * f2); };
+  auto f = [&](D4 tau) { return quadraticAt(f0, f1, f2, tau); };
   const D4 f_len = f(len);
   const I4 above = ~(f_len <= zero);
   const D4 tv = -f1 / (splat(2.0) * f2);
@@ -76,7 +79,7 @@ inline RootBracket bracketBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
 // The other lanes' hi and f_hi are len and f(len), not bracketBilinearRoots' (unused there).
 inline RootBracket bracketBilinearRootsUnlessDips(D4 f0, D4 f1, D4 f2, D4 len, I4 lanes) {
   const D4 zero = splat(0.0);
-  const D4 f_len = f0 + len * (f1 + len * f2);
+  const D4 f_len = quadraticAt(f0, f1, f2, len);
   const I4 above = ~(f_len <= zero);
   const I4 may_dip = lanes & above & (f0 > zero) & (f2 > zero) & (f1 < zero) &
                      (-f1 <= splat(2.000002) * f2 * len) & (f1 * f1 * splat(1.000001) >= splat(4.0) * f0 * f2);
