@@ -1,9 +1,10 @@
-// The four-lane ray march (Terrain::Sampler::firstHits with setPacketMarch) against the
-// one-by-one march it stands in for.
+// The lane ray march (Terrain::Sampler::firstHits with setPacketMarch, in four lanes and,
+// where the CPU has AVX-512, eight) against the one-by-one march it stands in for.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "agrivo/sim/material_library.h"
@@ -18,8 +19,8 @@ struct Agreement {
 };
 
 // Every sub-sample ray of a frame (2x2, the renderer's order: a pixel's four together), marched
-// in chunks of 64 as the renderer does, four at a time and one by one.
-Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws) {
+// in chunks of 64 as the renderer does, in `lanes` lanes (4 or 8) and one by one.
+Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws, int lanes) {
   constexpr int ss = 2;
   const Eigen::Matrix3d R = T_ws.rotation();
   const Eigen::Vector3d o = T_ws.translation();
@@ -37,6 +38,7 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws) {
         }
   Terrain::Sampler packed(*scene.ground), each(*scene.ground);
   each.setPacketMarch(false);
+  packed.setPacketLanes(lanes);
   Agreement a;
   constexpr int kChunk = 64;
   std::vector<double> t0(kChunk, 0.0), t1(kChunk, scene.max_range_m);
@@ -63,9 +65,9 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws) {
 
 // The same crossings, ray for ray, under both seeds' rigs, over relief of several kinds and at
 // headings that send the rays towards -x and -y as well (tile edges and level changes, where a
-// ray is handed to the one-by-one march, are crossed by many of them).
-TEST(PacketMarch, HitsAreTheOneByOneMarchs) {
-  if (!Terrain::Sampler::packetMarchAvailable()) GTEST_SKIP() << "no AVX2 here: every ray is marched one by one";
+// ray is handed to the one-by-one march, are crossed by many of them); in four lanes, and in
+// eight where the CPU has AVX-512.
+void expectTheOneByOneMarchs(int lanes) {
   const Camera mono = monoCamera().scaled(320, 240);
   Camera down = downCamera();
   down.width = 320;
@@ -80,36 +82,61 @@ TEST(PacketMarch, HitsAreTheOneByOneMarchs) {
       const SE3d body = SE3d::fromYaw(yaw, {-3.7, 1.9, 0.0});
       for (const bool tilted : {true, false}) {
         const Agreement a =
-            compare(*scene, tilted ? mono : down, body * (tilted ? monoMount() : downMount()));
+            compare(*scene, tilted ? mono : down, body * (tilted ? monoMount() : downMount()), lanes);
         EXPECT_GT(a.hits, a.rays / 2) << name;
-        // Most rays are finished by the four-lane march, those a tile's edge or a level change
-        // took out of their packet mostly in packets again (firstHits); the rest, 1-7 % (7 %
+        // Most rays are finished by the lane march, those a tile's edge or a level change took
+        // out of their packet mostly in packets of four again (firstHits); the rest, 1-7 % (7 %
         // over the 96 mm of the uneven box seen by the tilted camera), by the one-by-one march.
         EXPECT_GT(static_cast<double>(a.in_packets), 0.85 * static_cast<double>(a.rays)) << name;
         rays += a.rays;
         in_packets += a.in_packets;
-        std::printf("%-24s %-8s yaw %.1f: %ld rays, %lu finished in packets\n", name, tilted ? "tilted" : "downward",
-                    yaw, a.rays, static_cast<unsigned long>(a.in_packets));
-        EXPECT_EQ(a.differ, 0) << name << (tilted ? " tilted" : " downward") << ", yaw " << yaw << ": " << a.differ
-                               << " of " << a.rays << " rays differ";
+        std::printf("%d lanes, %-24s %-8s yaw %.1f: %ld rays, %lu finished in packets\n", lanes, name,
+                    tilted ? "tilted" : "downward", yaw, a.rays, static_cast<unsigned long>(a.in_packets));
+        EXPECT_EQ(a.differ, 0) << lanes << " lanes, " << name << (tilted ? " tilted" : " downward") << ", yaw "
+                               << yaw << ": " << a.differ << " of " << a.rays << " rays differ";
       }
     }
   }
   EXPECT_GT(static_cast<double>(in_packets), 0.9 * static_cast<double>(rays));
 }
 
-// Frames rendered with the four-lane march are the one-by-one march's, pixel for pixel.
+TEST(PacketMarch, HitsAreTheOneByOneMarchs) {
+  if (!Terrain::Sampler::packetMarchAvailable()) GTEST_SKIP() << "no AVX2 here: every ray is marched one by one";
+  expectTheOneByOneMarchs(4);
+}
+
+TEST(PacketMarch, EightLaneHitsAreTheOneByOneMarchs) {
+  if (!Terrain::Sampler::eightLanesAvailable()) GTEST_SKIP() << "no AVX-512 here: the march takes four lanes";
+  expectTheOneByOneMarchs(8);
+}
+
+// Frames rendered with the lane march (four lanes, and the default, eight where the CPU has
+// AVX-512) are the one-by-one march's, pixel for pixel.
 TEST(PacketMarch, FramesAreTheOneByOneMarchs) {
   if (!Terrain::Sampler::packetMarchAvailable()) GTEST_SKIP() << "no AVX2 here: every ray is marched one by one";
   auto scene = materialScene("soil");
   const Camera cam = monoCamera().scaled(320, 240);
-  RenderOptions on, off;
+  RenderOptions on, four, off;
+  four.packet_lanes = 4;
   off.packet_march = false;
   const SE3d pose = SE3d::fromYaw(0.3, {0.4, -0.2, 0.0});
   const cv::Mat a = Renderer(scene, cam, monoMount(), on).renderRadiance(pose, 0);
   const cv::Mat b = Renderer(scene, cam, monoMount(), off).renderRadiance(pose, 0);
+  const cv::Mat c = Renderer(scene, cam, monoMount(), four).renderRadiance(pose, 0);
   // The same hits to the bit, so the same pixels to the bit.
   EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(c, b, cv::NORM_INF), 0.0);
+}
+
+TEST(PacketMarch, LanesAreFourOrEight) {
+  RenderOptions o;
+  std::string why;
+  EXPECT_TRUE(o.Check(&why));
+  o.packet_lanes = 4;
+  EXPECT_TRUE(o.Check(&why));
+  o.packet_lanes = 16;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("packet_lanes"), std::string::npos) << why;
 }
 
 }  // namespace agrivo::sim::test

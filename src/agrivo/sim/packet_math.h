@@ -1,15 +1,17 @@
 #pragma once
-// Four-lane vector helpers shared by the ray march's packets (terrain_packets.cpp) and the
-// raster's packet hits (ground_raster_packets.cpp): 4-vectors of doubles and their masks (GCC's
-// generic vectors, one AVX2 register each), and the crossing of four rays with their bilinear
-// cells.
+// Vector-lane helpers shared by the ray march's packets (terrain_packets*.cpp) and the raster's
+// packet hits (ground_raster_packets.cpp): 4-vectors of doubles and their masks (GCC's generic
+// vectors, one AVX2 register each), and the crossing of several rays with their bilinear
+// cells. The crossing and the march's helpers are templates over the lane count (Lanes<4>
+// here; Lanes<8>, 8-vectors in one AVX-512 register, in packet_math8.h), so that the march is
+// one source at both widths; each lane does the same operations at either width.
 //
-// Include it only on x86-64, inside a `#pragma GCC target("avx2")` region, after every other
-// header: its functions are compiled for AVX2 and called only where the CPU has it
-// (Terrain::Sampler::packetMarchAvailable). It includes no header itself (it needs <cstdint>
-// and <limits>, and agrivo/sim/terrain.h, before it), so that no template of the standard library
-// is instantiated for AVX2: an out-of-line copy compiled for AVX2 could be the one the linker keeps
-// for the whole program. Its names have internal linkage.
+// Include it only on x86-64, inside a `#pragma GCC target("avx2")` region (or a wider one),
+// after every other header: its functions are compiled for that target and called only where
+// the CPU has it (Terrain::Sampler::packetMarchAvailable). It includes no header itself (it
+// needs <cstdint> and <limits>, and agrivo/sim/terrain.h, before it), so that no template of the
+// standard library is instantiated for AVX2: an out-of-line copy compiled for AVX2 could be the
+// one the linker keeps for the whole program. Its names have internal linkage.
 
 namespace agrivo::sim {
 namespace {
@@ -31,38 +33,95 @@ inline U4 splatU(std::uint64_t x) { return U4{x, x, x, x}; }
 inline D4 floorv(D4 x) {
   return __builtin_ia32_roundpd256(x, 0x09);  // _MM_FROUND_FLOOR | _MM_FROUND_NO_EXC
 }
+// The vector types of a lane count and their width-specific operations (4: AVX2; 8:
+// packet_math8.h), for the templates below and the march (terrain_packets_lanes.h).
+template <int kLanes>
+struct Lanes;
+template <>
+struct Lanes<4> {
+  static constexpr int kCount = 4;
+  using D = D4;  // doubles
+  using I = I4;  // their masks (all bits set or none), and 64-bit integers
+  using U = U4;
+  using F = F4;  // floats
+  using J = J4;  // 32-bit integers
+  static D splat(double x) { return agrivo::sim::splat(x); }
+  static I splatI(std::int64_t x) { return agrivo::sim::splatI(x); }
+  static U splatU(std::uint64_t x) { return agrivo::sim::splatU(x); }
+  static int movemask(I m) { return agrivo::sim::movemask(m); }
+  static bool any(I m) { return agrivo::sim::any(m); }
+  static D floor(D x) { return floorv(x); }
+  static D sqrt(D x) { return __builtin_ia32_sqrtpd256(x); }  // correctly rounded, as std::sqrt
+};
+// The lane traits of a vector of doubles.
+template <class D>
+struct LanesOf;
+template <>
+struct LanesOf<D4> {
+  using type = Lanes<4>;
+};
+template <>
+struct LanesOf<F4> {
+  using type = Lanes<4>;
+};
+template <class D>
+using MaskOf = typename LanesOf<D>::type::I;
+
 // floorTexel (terrain.h) lane by lane: the same shift by 2^31, so the same cell.
-inline D4 floorTexelv(D4 g) {
-  const D4 offset = {2147483648.0, 2147483648.0, 2147483648.0, 2147483648.0};
-  return floorv(g + offset) - offset;
+template <class D>
+inline D floorTexelv(D g) {
+  using V = typename LanesOf<D>::type;
+  const D offset = V::splat(2147483648.0);
+  return V::floor(g + offset) - offset;
 }
+
 // std::min(a, b) and std::max(a, b), lane by lane (the same operand returned on ties).
-inline D4 vmin(D4 a, D4 b) { return b < a ? b : a; }
-inline D4 vmax(D4 a, D4 b) { return a < b ? b : a; }
-inline D4 vabs(D4 a) { return (D4)((I4)a & splatI(0x7FFFFFFFFFFFFFFF)); }
-inline D4 vcopysign(D4 mag, D4 sign) {
-  return (D4)(((I4)mag & splatI(0x7FFFFFFFFFFFFFFF)) |
-              ((I4)sign & splatI(static_cast<std::int64_t>(0x8000000000000000ull))));
+template <class D>
+inline D vmin(D a, D b) {
+  return b < a ? b : a;
+}
+template <class D>
+inline D vmax(D a, D b) {
+  return a < b ? b : a;
+}
+template <class D>
+inline D vabs(D a) {
+  using V = typename LanesOf<D>::type;
+  return (D)((MaskOf<D>)a & V::splatI(0x7FFFFFFFFFFFFFFF));
+}
+template <class D>
+inline D vcopysign(D mag, D sign) {
+  using V = typename LanesOf<D>::type;
+  return (D)(((MaskOf<D>)mag & V::splatI(0x7FFFFFFFFFFFFFFF)) |
+             ((MaskOf<D>)sign & V::splatI(static_cast<std::int64_t>(0x8000000000000000ull))));
 }
 
 // The first part of firstBilinearRoot (bilinear_root.h) lane by lane: where the ray is below
 // the surface again within [0, len] (hi: the cell's exit, or the vertex of a convex f that dips
 // below zero before it, f_hi = f(hi)), and the lanes where it is not (none: no root there).
-struct RootBracket {
-  D4 hi, f_hi;
-  I4 none;
+template <class D>
+struct RootBracketOf {
+  D hi, f_hi;
+  MaskOf<D> none;
 };
+using RootBracket = RootBracketOf<D4>;
 // f(tau) = f0 + f1 tau + f2 tau^2, in firstBilinearRoot's order (both brackets below take it
 // from here, so their f(len) is the same to the bit).
-inline D4 quadraticAt(D4 f0, D4 f1, D4 f2, D4 tau) { return f0 + tau * (f1 + tau * f2); }
-inline RootBracket bracketBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
-  const D4 zero = splat(0.0);
-  auto f = [&](D4 tau) { return quadraticAt(f0, f1, f2, tau); };
-  const D4 f_len = f(len);
-  const I4 above = ~(f_len <= zero);
-  const D4 tv = -f1 / (splat(2.0) * f2);
-  const D4 f_v = f(tv);
-  const I4 dips = (f2 > zero) & (tv > zero) & (tv < len) & (f_v <= zero);
+template <class D>
+inline D quadraticAt(D f0, D f1, D f2, D tau) {
+  return f0 + tau * (f1 + tau * f2);
+}
+template <class D>
+inline RootBracketOf<D> bracketBilinearRoots(D f0, D f1, D f2, D len) {
+  using V = typename LanesOf<D>::type;
+  using I = typename V::I;
+  const D zero = V::splat(0.0);
+  auto f = [&](D tau) { return quadraticAt(f0, f1, f2, tau); };
+  const D f_len = f(len);
+  const I above = ~(f_len <= zero);
+  const D tv = -f1 / (V::splat(2.0) * f2);
+  const D f_v = f(tv);
+  const I dips = (f2 > zero) & (tv > zero) & (tv < len) & (f_v <= zero);
   return {above ? tv : len, above ? f_v : f_len, above & ~dips};
 }
 
@@ -77,50 +136,59 @@ inline RootBracket bracketBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
 // A dip is rare (about 1 in 2000 of the lanes above at both ends, over soil and sand), so
 // the branch is well predicted, and the next step of a march no longer waits on a division.
 // The other lanes' hi and f_hi are len and f(len), not bracketBilinearRoots' (unused there).
-inline RootBracket bracketBilinearRootsUnlessDips(D4 f0, D4 f1, D4 f2, D4 len, I4 lanes) {
-  const D4 zero = splat(0.0);
-  const D4 f_len = quadraticAt(f0, f1, f2, len);
-  const I4 above = ~(f_len <= zero);
-  const I4 may_dip = lanes & above & (f0 > zero) & (f2 > zero) & (f1 < zero) &
-                     (-f1 <= splat(2.000002) * f2 * len) & (f1 * f1 * splat(1.000001) >= splat(4.0) * f0 * f2);
-  if (any(may_dip)) return bracketBilinearRoots(f0, f1, f2, len);
+template <class D>
+inline RootBracketOf<D> bracketBilinearRootsUnlessDips(D f0, D f1, D f2, D len, MaskOf<D> lanes) {
+  using V = typename LanesOf<D>::type;
+  using I = typename V::I;
+  const D zero = V::splat(0.0);
+  const D f_len = quadraticAt(f0, f1, f2, len);
+  const I above = ~(f_len <= zero);
+  const I may_dip = lanes & above & (f0 > zero) & (f2 > zero) & (f1 < zero) &
+                    (-f1 <= V::splat(2.000002) * f2 * len) &
+                    (f1 * f1 * V::splat(1.000001) >= V::splat(4.0) * f0 * f2);
+  if (V::any(may_dip)) return bracketBilinearRoots(f0, f1, f2, len);
   return {len, f_len, above};
 }
 
 // The rest of firstBilinearRoot lane by lane, from a bracket: the same operations, the
 // branches taken as selects.
-inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, const RootBracket& bracket) {
-  const D4 zero = splat(0.0), minus_one = splat(-1.0);
-  const D4 hi = bracket.hi, f_hi = bracket.f_hi;
-  const I4 none = bracket.none;
-  const I4 quadratic = vabs(f2) * hi * hi > splat(1e-9) * (vabs(f0) + vabs(f_hi));
-  const D4 disc = vmax(zero, f1 * f1 - splat(4.0) * f2 * f0);
-  // (vsqrtpd: correctly rounded, as std::sqrt is, lane by lane; disc >= 0, so no errno path.)
-  const D4 root = __builtin_ia32_sqrtpd256(disc);
-  const D4 q = splat(-0.5) * (f1 + vcopysign(root, f1));
-  const D4 r1 = q / f2;
-  const D4 r2 = q != zero ? f0 / q : r1;
-  const D4 slack = splat(1e-9) * hi + splat(1e-15);
-  D4 best = splat(kInf);
+template <class D>
+inline D firstBilinearRoots(D f0, D f1, D f2, const RootBracketOf<D>& bracket) {
+  using V = typename LanesOf<D>::type;
+  using I = typename V::I;
+  const D zero = V::splat(0.0), minus_one = V::splat(-1.0);
+  const D hi = bracket.hi, f_hi = bracket.f_hi;
+  const I none = bracket.none;
+  const I quadratic = vabs(f2) * hi * hi > V::splat(1e-9) * (vabs(f0) + vabs(f_hi));
+  const D disc = vmax(zero, f1 * f1 - V::splat(4.0) * f2 * f0);
+  // (Correctly rounded, as std::sqrt is, lane by lane; disc >= 0, so no errno path.)
+  const D root = V::sqrt(disc);
+  const D q = V::splat(-0.5) * (f1 + vcopysign(root, f1));
+  const D r1 = q / f2;
+  const D r2 = q != zero ? f0 / q : r1;
+  const D slack = V::splat(1e-9) * hi + V::splat(1e-15);
+  D best = V::splat(kInf);
   best = (r1 >= -slack) & (r1 <= hi + slack) ? r1 : best;
   best = (r2 >= -slack) & (r2 <= hi + slack) ? vmin(best, r2) : best;
   // std::clamp(best, 0, hi)
-  const D4 clamped = best < zero ? zero : (hi < best ? hi : best);
-  D4 tau = quadratic & (best < splat(kInf)) ? clamped : minus_one;
+  const D clamped = best < zero ? zero : (hi < best ? hi : best);
+  D tau = quadratic & (best < V::splat(kInf)) ? clamped : minus_one;
   tau = tau >= zero ? tau : f0 * hi / (f0 - f_hi);
   return none ? minus_one : tau;
 }
 
 // firstBilinearRoot lane by lane.
-inline D4 firstBilinearRoots(D4 f0, D4 f1, D4 f2, D4 len) {
+template <class D>
+inline D firstBilinearRoots(D f0, D f1, D f2, D len) {
   return firstBilinearRoots(f0, f1, f2, bracketBilinearRoots(f0, f1, f2, len));
 }
 
-// The corner heights of four lanes' bilinear cells: lane l's cell has its corner (i, j) at c[l]
+// The corner heights of the lanes' bilinear cells: lane l's cell has its corner (i, j) at c[l]
 // and the next column (i + 1) stride[l] floats on.
-inline void cellCorners(const float* const c[4], const std::size_t stride[4], F4* v00, F4* v10,
-                        F4* v01, F4* v11) {
-  for (int l = 0; l < 4; ++l) {
+template <class F, int kCount = LanesOf<F>::type::kCount>
+inline void cellCorners(const float* const (&c)[kCount], const std::size_t (&stride)[kCount], F* v00, F* v10,
+                        F* v01, F* v11) {
+  for (int l = 0; l < kCount; ++l) {
     (*v00)[l] = c[l][0];
     (*v10)[l] = c[l][stride[l]];
     (*v01)[l] = c[l][1];
@@ -129,23 +197,26 @@ inline void cellCorners(const float* const c[4], const std::size_t stride[4], F4
 }
 
 // The highest of each lane's four corners (std::max of the pairs, then of the two), as a double.
-inline D4 cellMax(F4 v00, F4 v10, F4 v01, F4 v11) {
-  const F4 m0 = v00 < v10 ? v10 : v00, m1 = v01 < v11 ? v11 : v01;
-  return __builtin_convertvector(m0 < m1 ? m1 : m0, D4);
+template <class F>
+inline auto cellMax(F v00, F v10, F v01, F v11) {
+  const F m0 = v00 < v10 ? v10 : v00, m1 = v01 < v11 ? v11 : v01;
+  return __builtin_convertvector(m0 < m1 ? m1 : m0, typename LanesOf<F>::type::D);
 }
 
 // A ray's height above each lane's bilinear cell, f0 + f1 tau + f2 tau^2 tau on from where it
 // enters the cell at (ua, wa) (in texels from its corner (i, j)) at height z, moving (du, dw)
 // texels and dz metres a unit of tau; and the cell's slopes e10, e01 and twist kk (m a texel),
 // from which the surface's gradient at the crossing follows.
-struct CellCrossing {
-  D4 e10, e01, kk, f0, f1, f2;
+template <class D>
+struct CellCrossingOf {
+  D e10, e01, kk, f0, f1, f2;
 };
-inline CellCrossing cellCrossing(F4 v00, F4 v10, F4 v01, F4 v11, D4 ua, D4 wa, D4 z, D4 dz, D4 du,
-                                 D4 dw) {
-  const D4 a00 = __builtin_convertvector(v00, D4), a10 = __builtin_convertvector(v10, D4),
-           a01 = __builtin_convertvector(v01, D4), a11 = __builtin_convertvector(v11, D4);
-  CellCrossing c;
+using CellCrossing = CellCrossingOf<D4>;
+template <class F, class D>
+inline CellCrossingOf<D> cellCrossing(F v00, F v10, F v01, F v11, D ua, D wa, D z, D dz, D du, D dw) {
+  const D a00 = __builtin_convertvector(v00, D), a10 = __builtin_convertvector(v10, D),
+          a01 = __builtin_convertvector(v01, D), a11 = __builtin_convertvector(v11, D);
+  CellCrossingOf<D> c;
   c.e10 = a10 - a00;
   c.e01 = a01 - a00;
   c.kk = a00 - a10 - a01 + a11;

@@ -77,6 +77,7 @@ bool RenderOptions::Check(std::string* why) const {
   };
   if (supersampling < 1 || supersampling > 8) return fail("supersampling must be in [1, 8]");
   if (threads < 1 || threads > 256) return fail("threads must be in [1, 256]");
+  if (packet_lanes != 4 && packet_lanes != 8) return fail("packet_lanes must be 4 or 8");
   return true;
 }
 
@@ -498,6 +499,7 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
   const double h0 = ground.flatHeight();
   Terrain::Sampler sampler(ground);
   sampler.setPacketMarch(options_.packet_march);
+  sampler.setPacketLanes(options_.packet_lanes);
   // One texture sampler per textured box, made on first use (benches: half the image).
   std::vector<std::unique_ptr<Terrain::Sampler>> box_samplers(sc.boxes.size());
 

@@ -29,6 +29,9 @@ struct RenderOptions {
   /// March the rays of a pixel's sub-samples four at a time, in vector lanes, where the CPU
   /// can (Terrain::Sampler::setPacketMarch: the same crossings); false: one by one.
   bool packet_march = true;
+  /// The widest lanes of that march: 8 (eight rays at a time where the CPU has AVX-512,
+  /// otherwise four; Terrain::Sampler::setPacketLanes) or 4. The same images either way.
+  int packet_lanes = 8;
   bool Check(std::string* why) const;
 };
 

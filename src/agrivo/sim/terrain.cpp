@@ -238,7 +238,10 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
   // leave together (a pixel's four rays cross the same edge), and the four-lane march of a ray
   // from t0 on is the one-by-one march's from there, so the hits are the same. The rays still
   // left then go to the one-by-one march.
+  // With eight lanes (AVX-512), the chunk's first pass goes eight rays at a time (four pixels'
+  // sub-samples of one sub-sample row); the rays it leaves are packed again four by four.
   constexpr int kChunk = 64, kRepacks = 2;
+  const bool eight = lanes_ == 8 && eightLanesAvailable();
   int left[kChunk], again[kChunk], index[2][kChunk];
   double left_t0[kChunk], again_t0[kChunk], left_t1[2][kChunk], left_angle[2][kChunk];
   Eigen::Vector3d left_dirs[2][kChunk];
@@ -246,7 +249,8 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
   for (int base = 0; base < count; base += kChunk) {
     const int m = std::min(kChunk, count - base);
     int n_left =
-        marchPackets(o, dirs + base, m, t0s + base, t1s + base, pixel_angles + base, hits + base, left, left_t0);
+        eight ? marchPackets8(o, dirs + base, m, t0s + base, t1s + base, pixel_angles + base, hits + base, left, left_t0)
+              : marchPackets(o, dirs + base, m, t0s + base, t1s + base, pixel_angles + base, hits + base, left, left_t0);
     if (n_left == 0) continue;
     int cur = 0;  // which of the two buffers holds the rays left
     for (int i = 0; i < n_left; ++i) {

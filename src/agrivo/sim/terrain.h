@@ -144,18 +144,26 @@ class Terrain {
     /// Where the CPU can (packetMarchAvailable), consecutive rays (the sub-samples of one
     /// pixel) are marched four at a time, in the lanes of vector operations, where they start
     /// at one level in one tile: each lane does the one-by-one march's operations on the same
-    /// values, so the hits are the same. A ray leaves its packet where it would enter another
-    /// tile or take a coarser level, where its four start apart, and as one of the last
-    /// count % 4 rays; the rays left are packed four by four again and marched on from there
-    /// (twice at most), and those still left are marched one by one.
+    /// values, so the hits are the same. Where the CPU has AVX-512 (eightLanesAvailable,
+    /// setPacketLanes), the first pass takes eight at a time instead. A ray leaves its packet
+    /// where it would enter another tile or take a coarser level, where its packet's rays
+    /// start apart, and as one of the last count % 4 (or 8) rays; the rays left are packed
+    /// four by four again and marched on from there (twice at most), and those still left are
+    /// marched one by one.
     void firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
                    const double* t1s, const double* pixel_angles, SurfaceHit* hits);
     /// Whether firstHits marches rays four at a time and albedosEach looks its points up together
     /// (default true); false: one by one (for comparison).
     void setPacketMarch(bool on) { packets_ = on; }
+    /// The widest lanes of that march: 8 (default; eight rays at a time where the CPU has
+    /// AVX-512, eightLanesAvailable, otherwise four) or 4 (four at a time only). The hits are
+    /// the same either way.
+    void setPacketLanes(int lanes) { lanes_ = lanes == 4 ? 4 : 8; }
     /// Whether this CPU runs the four-lane march: on x86-64 with AVX2 (elsewhere every ray is
     /// marched one by one, whatever setPacketMarch says).
     static bool packetMarchAvailable();
+    /// Whether the CPU has AVX-512 (F, DQ and VL), for the eight-lane march (x86-64 only).
+    static bool eightLanesAvailable();
     /// Rays the four-lane march has finished (met the surface or left its range) since this
     /// sampler was made, without handing them to the one-by-one march (for tests).
     std::uint64_t packetRays() const { return packet_rays_; }
@@ -170,6 +178,16 @@ class Terrain {
     int marchPackets(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
                      const double* t1s, const double* pixel_angles, SurfaceHit* hits, int* left,
                      double* left_t0);
+    /// The same march in eight lanes, rays 8k .. 8k + 7 (terrain_packets8.cpp; AVX-512, where
+    /// eightLanesAvailable): the same hits, rays left and left_t0 for each ray as marchPackets.
+    int marchPackets8(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
+                      const double* t1s, const double* pixel_angles, SurfaceHit* hits, int* left,
+                      double* left_t0);
+    /// Both, written once for L lanes (terrain_packets_lanes.h).
+    template <int L>
+    int marchLanes(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
+                   const double* t1s, const double* pixel_angles, SurfaceHit* hits, int* left,
+                   double* left_t0);
     struct Slot {
       int level = -1;
       std::int64_t ix = 0, iy = 0;
@@ -217,6 +235,7 @@ class Terrain {
     std::vector<double> texel_;      ///< texel size of each level (m)
     double max_level_ = 0.0;         ///< levels - 1
     bool packets_ = true;            ///< see setPacketMarch
+    int lanes_ = 8;                  ///< see setPacketLanes
     std::uint64_t packet_rays_ = 0;  ///< see packetRays
   };
 
