@@ -215,8 +215,8 @@ int Terrain::Sampler::marchLanes(const Eigen::Vector3d& o, const Eigen::Vector3d
     const I apart = live & ((lv != V::splat(lv[first])) | (tix != V::splat(tix[first])) | (tiy != V::splat(tiy[first])));
     if (V::any(apart)) {
       for (int k = 0; k < L; ++k)
-        if (live[k]) handOff(base + k, t0v[k]);
-      continue;
+        if (apart[k]) handOff(base + k, t0v[k]);
+      live &= ~apart;
     }
     const auto ix = static_cast<std::int64_t>(tix[first]), iy = static_cast<std::int64_t>(tiy[first]);
     const Tile& tile = fetch(level, ix, iy);
