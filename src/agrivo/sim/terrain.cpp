@@ -235,12 +235,12 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
   }
   // In chunks. The rays the packets leave (at a tile's edge, a level change, ...) are gathered
   // and marched in packets again from where each was left, up to kRepacks times: they mostly
-  // leave together (a pixel's four rays cross the same edge), and the four-lane march of a ray
-  // from t0 on is the one-by-one march's from there, so the hits are the same. The rays still
-  // left then go to the one-by-one march.
-  // With eight lanes (AVX-512), the chunk's first pass goes eight rays at a time (four pixels'
-  // sub-samples of one sub-sample row); the rays it leaves are packed again four by four.
-  constexpr int kChunk = 64, kRepacks = 2;
+  // leave together (a pixel's four rays cross the same edge), and the lane march of a ray from
+  // t0 on is the one-by-one march's from there, so the hits are the same. The rays still left
+  // then go to the one-by-one march. With eight lanes (AVX-512), each pass goes eight rays at a
+  // time (in the first, four pixels' sub-samples of one sub-sample row) while at least eight
+  // are left, then four.
+  constexpr int kChunk = 64, kRepacks = 3;
   const bool eight = lanes_ == 8 && eightLanesAvailable();
   int left[kChunk], again[kChunk], index[2][kChunk];
   double left_t0[kChunk], again_t0[kChunk], left_t1[2][kChunk], left_angle[2][kChunk];
@@ -261,8 +261,12 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
       left_angle[0][i] = pixel_angles[k];
     }
     for (int pass = 0; pass < kRepacks && n_left >= 4; ++pass) {
-      const int n_again = marchPackets(o, left_dirs[cur], n_left, left_t0, left_t1[cur], left_angle[cur], left_hits,
-                                       again, again_t0);
+      const int n_again =
+          eight && n_left >= 8
+              ? marchPackets8(o, left_dirs[cur], n_left, left_t0, left_t1[cur], left_angle[cur], left_hits, again,
+                              again_t0)
+              : marchPackets(o, left_dirs[cur], n_left, left_t0, left_t1[cur], left_angle[cur], left_hits, again,
+                             again_t0);
       // The rays finished (not in again[]) keep their hits; the others move to the other buffer.
       bool still[kChunk] = {};
       for (int j = 0; j < n_again; ++j) still[again[j]] = true;

@@ -145,11 +145,11 @@ class Terrain {
     /// pixel) are marched four at a time, in the lanes of vector operations, where they start
     /// at one level in one tile: each lane does the one-by-one march's operations on the same
     /// values, so the hits are the same. Where the CPU has AVX-512 (eightLanesAvailable,
-    /// setPacketLanes), the first pass takes eight at a time instead. A ray leaves its packet
-    /// where it would enter another tile or take a coarser level, where its packet's rays
-    /// start apart, and as one of the last count % 4 (or 8) rays; the rays left are packed
-    /// four by four again and marched on from there (twice at most), and those still left are
-    /// marched one by one.
+    /// setPacketLanes), eight at a time instead. A ray leaves its packet where it would enter
+    /// another tile or take a coarser level, where it starts at another level or in another
+    /// tile than the packet's first ray, and as one of the last count % 4 (or 8) rays; the rays
+    /// left are packed again (eight at a time while there are eight, then four) and marched on
+    /// from there (three times at most), and those still left are marched one by one.
     void firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
                    const double* t1s, const double* pixel_angles, SurfaceHit* hits);
     /// Whether firstHits marches rays four at a time and albedosEach looks its points up together
