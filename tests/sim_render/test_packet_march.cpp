@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,7 @@ namespace {
 
 struct Agreement {
   long rays = 0, hits = 0, differ = 0;
+  long bits_differ = 0;  // rays whose hits are not the same to the bit
   std::uint64_t in_packets = 0;  // rays the four-lane march finished itself
 };
 
@@ -54,6 +56,7 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws, int l
                         (std::fabs(p[k].t - e[k].t) < 1e-9 && std::fabs(p[k].dzdx - e[k].dzdx) < 1e-6 &&
                          std::fabs(p[k].dzdy - e[k].dzdy) < 1e-6);
       if (!same) ++a.differ;
+      if (std::memcmp(&p[k], &e[k], sizeof p[k]) != 0) ++a.bits_differ;
     }
   }
   a.in_packets = packed.packetRays();
@@ -94,6 +97,11 @@ void expectTheOneByOneMarchs(int lanes) {
                     tilted ? "tilted" : "downward", yaw, a.rays, static_cast<unsigned long>(a.in_packets));
         EXPECT_EQ(a.differ, 0) << lanes << " lanes, " << name << (tilted ? " tilted" : " downward") << ", yaw "
                                << yaw << ": " << a.differ << " of " << a.rays << " rays differ";
+        // Each lane does the one-by-one operations (no fused multiply-adds: terrain_packets8.cpp),
+        // so the hits are the same to the bit, not only within the tolerances above.
+        EXPECT_EQ(a.bits_differ, 0) << lanes << " lanes, " << name << (tilted ? " tilted" : " downward")
+                                    << ", yaw " << yaw << ": " << a.bits_differ << " of " << a.rays
+                                    << " hits differ in their bits";
       }
     }
   }

@@ -23,10 +23,14 @@ bool Terrain::Sampler::eightLanesAvailable() {
 
 // Everything below is compiled for AVX-512 and called only where the CPU has it
 // (eightLanesAvailable); as in terrain_packets.cpp, the vectors stay inside this file and no
-// template of the standard library is instantiated here.
+// template of the standard library is instantiated here. AVX-512F has fused multiply-adds,
+// which GCC would contract a * b + c into (its default for C++, -ffp-contract=fast): the one-
+// by-one march and the four lanes round each product, so contraction is off here, to keep
+// the same operations and the same hits to the bit.
 #pragma GCC diagnostic ignored "-Wpsabi"
 #pragma GCC push_options
 #pragma GCC target("avx2,avx512f,avx512dq,avx512vl")
+#pragma GCC optimize("fp-contract=off")
 
 }  // namespace agrivo::sim
 
