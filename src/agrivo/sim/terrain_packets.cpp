@@ -1,7 +1,9 @@
-// The four-lane ray march of Terrain::Sampler::firstHits (see terrain.h): the sub-samples of
-// one pixel, nearly parallel rays, cross nearly the same blocks and cells of the same level and
-// tile, so their set-up, their steps and their quadratics are computed in the lanes of one
-// vector operation each (4-vectors of doubles: AVX2, on x86-64 CPUs that have it).
+// The lane ray march of Terrain::Sampler::firstHits (see terrain.h) in four lanes: the
+// sub-samples of one pixel, nearly parallel rays, cross nearly the same blocks and cells of the
+// same level and tile, so their set-up, their steps and their quadratics are computed in the
+// lanes of one vector operation each (4-vectors of doubles: AVX2, on x86-64 CPUs that have
+// it). The march itself is written once for any lane count (terrain_packets_lanes.h);
+// terrain_packets8.cpp runs it in eight lanes where the CPU has AVX-512.
 //
 // Each lane does the one-by-one march's operations in the same order, on the same values: the
 // same level, tile, descent to the tile's maximum, walk over the 8x8 blocks the ray passes
@@ -10,7 +12,8 @@
 //  - a ray that would enter another tile, or take a coarser level where it enters a block (as
 //    the march does: levelFor at the block's entry), at that entry plus the march's nudge;
 //  - a ray that passes above its first tile, where it leaves it (plus the nudge);
-//  - every ray of four that start at different levels or in different tiles, from its start.
+//  - a ray that starts at another level or in another tile than the packet's first, from its
+//    start.
 // The lanes of a packet take their steps together until the last of them is done.
 
 #include <cmath>
