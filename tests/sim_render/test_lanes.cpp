@@ -207,8 +207,9 @@ TEST(GroundLanes, RaysAndLightsAreTheOneByOnes) {
   Terrain::Sampler::SurfaceHit g[n];
   for (int i = 0; i < n; ++i) {
     r[i] = Eigen::Vector3f(static_cast<float>(0.6 * uni(rng)), static_cast<float>(0.5 * uni(rng)), 1.f).normalized();
-    angle[i] = 9e-4 * (1.0 + 0.3 * uni(rng));
-    g[i].t = i % 7 == 3 ? -1.0 : (i % 11 == 5 ? 20.0 : 0.9 + 2.0 * (1.0 + uni(rng)));  // some miss
+    // Some footprints below the finest texel (level 0) and some beyond the coarsest level.
+    angle[i] = i % 13 == 7 ? 50.0 : 9e-4 * (1.0 + 0.3 * uni(rng));
+    g[i].t = i % 7 == 3 ? -1.0 : (i % 11 == 5 ? 20.0 : (i % 17 == 9 ? 0.02 : 0.9 + 2.0 * (1.0 + uni(rng))));  // some miss
     g[i].dzdx = 0.8 * uni(rng);
     g[i].dzdy = 0.8 * uni(rng);
   }
@@ -243,6 +244,17 @@ TEST(GroundLanes, RaysAndLightsAreTheOneByOnes) {
     ++hits;
   }
   EXPECT_EQ(m, hits);
+  // Every case of lodFor: level 0 (a footprint under the finest texel), the coarsest level, and
+  // levels between with the next one blended in.
+  int finest = 0, coarsest = 0, blended = 0;
+  for (int k = 0; k < m; ++k) {
+    finest += lods[k].level == 0 && lods[k].blend == 0.f;
+    coarsest += lods[k].level + 1 == sampler.lodLevels() && !lods[k].two;
+    blended += lods[k].two;
+  }
+  EXPECT_GT(finest, 0);
+  EXPECT_GT(coarsest, 0);
+  EXPECT_GT(blended, m / 2);
   EXPECT_GT(hits, n / 2);
   EXPECT_LT(hits, n);
   EXPECT_EQ(differ, 0);

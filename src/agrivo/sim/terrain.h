@@ -99,6 +99,11 @@ class Terrain {
       bool two = false;   ///< whether level + 1 is blended in at all
     };
     Lod lodFor(double footprint_m) const;
+    /// lodFor's constants, for doing its operations in vector lanes (ground_row_packets.cpp):
+    /// 1 / the finest texel, the coarsest level (levels - 1) and the number of levels.
+    double lodInvTexel() const { return inv_texel_[0]; }
+    double lodMaxLevel() const { return max_level_; }
+    int lodLevels() const { return terrain_.options_.levels; }
     /// albedo() with the level pair given.
     float albedo(double x, double y, const Lod& lod);
     /// albedo(x[k], y[k], lod) for k < count, into out[k]: the points of one pixel, which
