@@ -92,7 +92,8 @@ int shadeHitsLanes(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHit
   const D4 ox = splat(row.o[0]), oy = splat(row.o[1]);
   const D4 sx = splat(row.to_sun[0]), sy = splat(row.to_sun[1]), sz = splat(row.to_sun[2]);
   const D4 ambient = splat(row.ambient), sun = splat(row.sun);
-  const D4 inv_texel0 = splat(sampler.lodInvTexel()), max_level = splat(sampler.lodMaxLevel());
+  const D4 inv_texel0 = splat(sampler.lodInvTexel());
+  const double max_level = sampler.lodMaxLevel();
   const int levels = sampler.lodLevels();
   auto splatF = [](float v) { return F4{v, v, v, v}; };
   auto splatJ = [](std::int32_t v) { return J4{v, v, v, v}; };
@@ -116,14 +117,9 @@ int shadeHitsLanes(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHit
     const D4 footprint = (t * D4{angle[i], angle[i + 1], angle[i + 2], angle[i + 3]}) /
                          __builtin_ia32_sqrtpd256(cos_d < floor_cos ? floor_cos : cos_d);
     const D4 qx = ox + t * dx, qy = oy + t * dy;
-    // lodFor lane by lane: levelFor's piecewise-linear log2 read off the bits of r (r > 1 is
-    // finite or +inf), its level (the truncation), blend (rounded to float) and whether the
-    // next level is blended in, the same operations.
-    const D4 r = footprint * inv_texel0;
-    const U4 bits = (U4)r;
-    const D4 e = (D4)((bits >> 52) | splatU(0x4330000000000000ull)) - splat(4503599627370496.0 + 1023.0);
-    const D4 mant = (D4)((bits & splatU(0x000FFFFFFFFFFFFFull)) | splatU(0x3FF0000000000000ull));
-    const D4 l = vmin(r > one ? e + (mant - one) : zero, max_level);
+    // lodFor lane by lane: levelFor, its level (the truncation), blend (rounded to float) and
+    // whether the next level is blended in, the same operations.
+    const D4 l = levelsFor(footprint * inv_texel0, max_level);
     const J4 level = __builtin_convertvector(l, J4);
     const F4 blend = __builtin_convertvector(l - __builtin_convertvector(level, D4), F4);
     const J4 two = ~((blend < splatF(1e-3f)) | (level + 1 >= splatJ(levels)));

@@ -53,16 +53,10 @@ struct Lanes<4> {
   static D floor(D x) { return floorv(x); }
   static D sqrt(D x) { return __builtin_ia32_sqrtpd256(x); }  // correctly rounded, as std::sqrt
 };
-// The lane traits of a vector of doubles.
-template <class D>
-struct LanesOf;
-template <>
-struct LanesOf<D4> {
-  using type = Lanes<4>;
-};
-template <>
-struct LanesOf<F4> {
-  using type = Lanes<4>;
+// The lane traits of a vector (of doubles, floats or integers): those of its element count.
+template <class T>
+struct LanesOf {
+  using type = Lanes<static_cast<int>(sizeof(T) / sizeof(T{}[0]))>;
 };
 template <class D>
 using MaskOf = typename LanesOf<D>::type::I;
@@ -94,6 +88,18 @@ inline D vcopysign(D mag, D sign) {
   using V = typename LanesOf<D>::type;
   return (D)(((MaskOf<D>)mag & V::splatI(0x7FFFFFFFFFFFFFFF)) |
              ((MaskOf<D>)sign & V::splatI(static_cast<std::int64_t>(0x8000000000000000ull))));
+}
+
+// Terrain::Sampler::levelFor lane by lane, from r = footprint / finest texel: the same
+// piecewise-linear log2 read off the bits of r (r > 1 is finite or +inf), at most max_level.
+template <class D>
+inline D levelsFor(D r, double max_level) {
+  using V = typename LanesOf<D>::type;
+  using U = typename V::U;
+  const U bits = (U)r;
+  const D e = (D)((bits >> 52) | V::splatU(0x4330000000000000ull)) - V::splat(4503599627370496.0 + 1023.0);
+  const D m = (D)((bits & V::splatU(0x000FFFFFFFFFFFFFull)) | V::splatU(0x3FF0000000000000ull));
+  return vmin(r > V::splat(1.0) ? e + (m - 1.0) : V::splat(0.0), V::splat(max_level));
 }
 
 // The first part of firstBilinearRoot (bilinear_root.h) lane by lane: where the ray is below

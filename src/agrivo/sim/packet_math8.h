@@ -39,15 +39,6 @@ struct Lanes<8> {
     return reinterpret_cast<D>(_mm512_mask_sqrt_pd(reinterpret_cast<__m512d>(x), 0xFF, reinterpret_cast<__m512d>(x)));
   }
 };
-template <>
-struct LanesOf<D8> {
-  using type = Lanes<8>;
-};
-template <>
-struct LanesOf<F8> {
-  using type = Lanes<8>;
-};
-
 // Lanes 0-3 (h = 0) or 4-7 (h = 1) of an 8-vector.
 inline D4 half(D8 v, int h) {
   return h == 0 ? __builtin_shufflevector(v, v, 0, 1, 2, 3) : __builtin_shufflevector(v, v, 4, 5, 6, 7);

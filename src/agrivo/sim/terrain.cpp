@@ -237,20 +237,24 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
   // and marched in packets again from where each was left, up to kRepacks times: they mostly
   // leave together (a pixel's four rays cross the same edge), and the lane march of a ray from
   // t0 on is the one-by-one march's from there, so the hits are the same. The rays still left
-  // then go to the one-by-one march. With eight lanes (AVX-512), each pass goes eight rays at a
-  // time (in the first, four pixels' sub-samples of one sub-sample row) while at least eight
-  // are left, then four.
+  // then go to the one-by-one march. With eight lanes (AVX-512), each pass of eight rays or more
+  // goes eight at a time (in the first, four pixels' sub-samples of one sub-sample row), a
+  // shorter one four at a time.
   constexpr int kChunk = 64, kRepacks = 3;
   const bool eight = lanes_ == 8 && eightLanesAvailable();
+  // The lane march for n rays: eight lanes where the CPU has them and there are eight rays.
+  const auto march = [&](const Eigen::Vector3d* d, int n, const double* t0, const double* t1, const double* pa,
+                         SurfaceHit* h, int* out, double* out_t0) {
+    return eight && n >= 8 ? marchPackets8(o, d, n, t0, t1, pa, h, out, out_t0)
+                           : marchPackets(o, d, n, t0, t1, pa, h, out, out_t0);
+  };
   int left[kChunk], again[kChunk], index[2][kChunk];
   double left_t0[kChunk], again_t0[kChunk], left_t1[2][kChunk], left_angle[2][kChunk];
   Eigen::Vector3d left_dirs[2][kChunk];
   SurfaceHit left_hits[kChunk];
   for (int base = 0; base < count; base += kChunk) {
     const int m = std::min(kChunk, count - base);
-    int n_left =
-        eight ? marchPackets8(o, dirs + base, m, t0s + base, t1s + base, pixel_angles + base, hits + base, left, left_t0)
-              : marchPackets(o, dirs + base, m, t0s + base, t1s + base, pixel_angles + base, hits + base, left, left_t0);
+    int n_left = march(dirs + base, m, t0s + base, t1s + base, pixel_angles + base, hits + base, left, left_t0);
     if (n_left == 0) continue;
     int cur = 0;  // which of the two buffers holds the rays left
     for (int i = 0; i < n_left; ++i) {
@@ -262,11 +266,7 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
     }
     for (int pass = 0; pass < kRepacks && n_left >= 4; ++pass) {
       const int n_again =
-          eight && n_left >= 8
-              ? marchPackets8(o, left_dirs[cur], n_left, left_t0, left_t1[cur], left_angle[cur], left_hits, again,
-                              again_t0)
-              : marchPackets(o, left_dirs[cur], n_left, left_t0, left_t1[cur], left_angle[cur], left_hits, again,
-                             again_t0);
+          march(left_dirs[cur], n_left, left_t0, left_t1[cur], left_angle[cur], left_hits, again, again_t0);
       // The rays finished (not in again[]) keep their hits; the others move to the other buffer.
       bool still[kChunk] = {};
       for (int j = 0; j < n_again; ++j) still[again[j]] = true;

@@ -54,7 +54,6 @@ int Terrain::Sampler::marchLanes(const Eigen::Vector3d& o, const Eigen::Vector3d
   using I = typename V::I;
   using F = typename V::F;
   using J = typename V::J;
-  using U = typename V::U;
   const double oz = o.z();
   const double max_h = terrain_.max_h_, min_h = terrain_.min_h_;
   const int n = terrain_.options_.tile_texels;
@@ -194,13 +193,9 @@ int Terrain::Sampler::marchLanes(const Eigen::Vector3d& o, const Eigen::Vector3d
     const D te = vmin(t1v, (V::splat(min_h) - oz) * inv_dz);
     I live = descends & (ts < te);
     if (!V::any(live)) continue;
-    // One level and one tile for all four where they start; otherwise the march takes them.
-    // The level: levelFor(ts * pa) lane by lane, the same operations.
-    const D r = ts * pa * inv_texel_[0];
-    const U bits = (U)r;
-    const D e = (D)((bits >> 52) | V::splatU(0x4330000000000000ull)) - V::splat(4503599627370496.0 + 1023.0);
-    const D m = (D)((bits & V::splatU(0x000FFFFFFFFFFFFFull)) | V::splatU(0x3FF0000000000000ull));
-    const D lf = vmin(r > V::splat(1.0) ? e + (m - 1.0) : zero, V::splat(max_level_));
+    // One level and one tile for the packet where its rays start (the first live lane's); a
+    // ray that starts elsewhere goes on by itself. The level: levelFor(ts * pa) lane by lane.
+    const D lf = levelsFor(ts * pa * inv_texel_[0], max_level_);
     const int first = __builtin_ctz(static_cast<unsigned>(V::movemask(live)));
     const D lv = V::floor(lf);
     const int level = static_cast<int>(lv[first]);
