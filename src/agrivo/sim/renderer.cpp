@@ -19,6 +19,14 @@ namespace agrivo::sim {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Rays cast together: the sub-sample rays of a group of pixels (64 of them at 2x2) go to the
+// march (Terrain::Sampler::firstHits) in one call and are shaded together. A larger group pays
+// each call's fixed costs less often, and the march packs the rays its packets leave (at a
+// tile's edge, a coarser level) again among more of them: with 256 rather than 64, the tilted
+// camera's sand and gravel frames took 0.96-0.97 of the time, the same images
+// (docs/simulator_speed_log.md). A pixel has at most 64 sub-samples (supersampling <= 8,
+// RenderOptions::Check), so a group holds at least four pixels.
+constexpr int kRayGroup = 256;
 
 double smoothstep(double e0, double e1, double x) {
   const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
@@ -146,7 +154,7 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
                         TimeNs t_ns, Terrain::Sampler& sampler, RayHit* hits, const GroundRaster* raster,
                         const std::size_t* samples) const {
   const Scene& sc = *scene_;
-  constexpr int kChunk = 64;
+  constexpr int kChunk = kRayGroup;
   double t1[kChunk], best[kChunk], footprint_angle[kChunk];
   Terrain::Sampler::SurfaceHit g[kChunk];
   for (int base = 0; base < n; base += kChunk) {
@@ -196,7 +204,7 @@ void Renderer::castRays(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, c
 void Renderer::groundHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, const double* footprint_angles,
                           const double* t1s, int n, Terrain::Sampler& sampler, const GroundRaster* raster,
                           const std::size_t* samples, Terrain::Sampler::SurfaceHit* g) const {
-  constexpr int kChunk = 64;
+  constexpr int kChunk = kRayGroup;
   static const double kZeros[kChunk] = {};  // every range starts at 0
   // The rays the raster leaves, gathered for the march.
   Eigen::Vector3d m_dirs[kChunk];
@@ -239,9 +247,8 @@ template <class SunVisibility>
   const double inv_n = 1.0 / nss;
   const double sky = sc.light.sky, max_range = sc.max_range_m, ambient = sc.light.ambient, sun = sc.light.sun;
   const Eigen::Vector3d to_sun = sc.light.to_sun_w.normalized();
-  // Pixels in groups of about 64 rays, as renderRows casts them.
-  // (A pixel has at most 64 sub-samples: supersampling <= 8, RenderOptions::Check.)
-  constexpr int kChunk = 64;
+  // Pixels in groups of about kRayGroup rays, as renderRows casts them.
+  constexpr int kChunk = kRayGroup;
   const int group = std::max(1, kChunk / nss);
   Eigen::Vector3d dirs[kChunk];
   double angle[kChunk], footprint_angle[kChunk], t1[kChunk];
@@ -585,7 +592,7 @@ void Renderer::renderRows(const SE3d& T_w_b, TimeNs t_ns, int row0, int row1, cv
 
   // Pixels are cast in groups whose sub-sample rays march together (castRays).
   const int nss = ss * ss;
-  const int group = std::max(1, 64 / nss);
+  const int group = std::max(1, kRayGroup / nss);
   std::vector<Eigen::Vector3d> dirs(static_cast<std::size_t>(group * nss));
   std::vector<double> angles(dirs.size());
   std::vector<RayHit> hits(dirs.size());
