@@ -42,13 +42,17 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws, int l
   each.setPacketMarch(false);
   packed.setPacketLanes(lanes);
   Agreement a;
-  constexpr int kChunk = 64;
-  std::vector<double> t0(kChunk, 0.0), t1(kChunk, scene.max_range_m);
-  Terrain::Sampler::SurfaceHit p[kChunk], e[kChunk];
-  for (std::size_t base = 0; base < dirs.size(); base += kChunk) {
-    const int m = static_cast<int>(std::min<std::size_t>(kChunk, dirs.size() - base));
-    packed.firstHits(o, dirs.data() + base, m, t0.data(), t1.data(), angles.data() + base, p);
-    each.firstHits(o, dirs.data() + base, m, t0.data(), t1.data(), angles.data() + base, e);
+  // Calls of several sizes: more rays than firstHits takes in one chunk (256, the renderer's
+  // groups), one chunk, the renderer's groups before (64), and fewer than a packet.
+  constexpr int kSizes[] = {600, 256, 64, 7};
+  constexpr int kMost = 600;
+  std::vector<double> t0(kMost, 0.0), t1(kMost, scene.max_range_m);
+  std::vector<Terrain::Sampler::SurfaceHit> p(kMost), e(kMost);
+  std::size_t base = 0;
+  for (int call = 0; base < dirs.size(); ++call) {
+    const int m = static_cast<int>(std::min<std::size_t>(kSizes[call % 4], dirs.size() - base));
+    packed.firstHits(o, dirs.data() + base, m, t0.data(), t1.data(), angles.data() + base, p.data());
+    each.firstHits(o, dirs.data() + base, m, t0.data(), t1.data(), angles.data() + base, e.data());
     for (int k = 0; k < m; ++k) {
       ++a.rays;
       if (e[k].t > 0.0) ++a.hits;
@@ -58,6 +62,7 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws, int l
       if (!same) ++a.differ;
       if (std::memcmp(&p[k], &e[k], sizeof p[k]) != 0) ++a.bits_differ;
     }
+    base += static_cast<std::size_t>(m);
   }
   a.in_packets = packed.packetRays();
   EXPECT_EQ(each.packetRays(), 0u);
