@@ -2,9 +2,11 @@
 // where the CPU has AVX-512, eight) against the one-by-one march it stands in for.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -42,15 +44,16 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws, int l
   each.setPacketMarch(false);
   packed.setPacketLanes(lanes);
   Agreement a;
-  // Calls of several sizes: more rays than firstHits takes in one chunk (256, the renderer's
-  // groups), one chunk, the renderer's groups before (64), and fewer than a packet.
-  constexpr int kSizes[] = {600, 256, 64, 7};
-  constexpr int kMost = 600;
+  // Calls of several sizes: more rays than firstHits takes in one chunk (two and a part, so
+  // the last is partial), one chunk (the renderer's groups), 64 rays, and fewer than a packet.
+  constexpr int kChunk = Terrain::Sampler::kHitsChunk;
+  constexpr int kSizes[] = {2 * kChunk + 88, kChunk, 64, 7};
+  constexpr int kMost = kSizes[0];
   std::vector<double> t0(kMost, 0.0), t1(kMost, scene.max_range_m);
   std::vector<Terrain::Sampler::SurfaceHit> p(kMost), e(kMost);
   std::size_t base = 0;
-  for (int call = 0; base < dirs.size(); ++call) {
-    const int m = static_cast<int>(std::min<std::size_t>(kSizes[call % 4], dirs.size() - base));
+  for (std::size_t call = 0; base < dirs.size(); ++call) {
+    const int m = static_cast<int>(std::min<std::size_t>(kSizes[call % std::size(kSizes)], dirs.size() - base));
     packed.firstHits(o, dirs.data() + base, m, t0.data(), t1.data(), angles.data() + base, p.data());
     each.firstHits(o, dirs.data() + base, m, t0.data(), t1.data(), angles.data() + base, e.data());
     for (int k = 0; k < m; ++k) {

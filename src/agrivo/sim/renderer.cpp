@@ -20,13 +20,14 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Rays cast together: the sub-sample rays of a group of pixels (64 of them at 2x2) go to the
-// march (Terrain::Sampler::firstHits) in one call and are shaded together. A larger group pays
-// each call's fixed costs less often, and the march packs the rays its packets leave (at a
-// tile's edge, a coarser level) again among more of them: with 256 rather than 64, the tilted
-// camera's sand and gravel frames took 0.96-0.97 of the time, the same images
+// march (Terrain::Sampler::firstHits) in one call, one of its chunks, and are shaded together.
+// A larger group pays each call's fixed costs less often, and the march packs the rays its
+// packets leave (at a tile's edge, a coarser level) again among more of them: with 256 rather
+// than 64, the tilted camera's sand and gravel frames took 0.96-0.97 of the time in five
+// alternating rounds and about the same in three others, the same images
 // (docs/simulator_speed_log.md). A pixel has at most 64 sub-samples (supersampling <= 8,
 // RenderOptions::Check), so a group holds at least four pixels.
-constexpr int kRayGroup = 256;
+constexpr int kRayGroup = Terrain::Sampler::kHitsChunk;
 
 double smoothstep(double e0, double e1, double x) {
   const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);

@@ -240,7 +240,7 @@ void Terrain::Sampler::firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d
   // then go to the one-by-one march. With eight lanes (AVX-512), each pass of eight rays or more
   // goes eight at a time (in the first, four pixels' sub-samples of one sub-sample row), a
   // shorter one four at a time.
-  constexpr int kChunk = 256, kRepacks = 3;  // the renderer's groups (kRayGroup) in one chunk
+  constexpr int kChunk = kHitsChunk, kRepacks = 3;
   const bool eight = lanes_ == 8 && eightLanesAvailable();
   // The lane march for n rays: eight lanes where the CPU has them and there are eight rays.
   const auto march = [&](const Eigen::Vector3d* d, int n, const double* t0, const double* t1, const double* pa,

@@ -155,6 +155,10 @@ class Terrain {
     /// tile than the packet's first ray, and as one of the last count % 4 (or 8) rays; the rays
     /// left are packed again (eight at a time while there are eight, then four) and marched on
     /// from there (three times at most), and those still left are marched one by one.
+    /// The rays are taken kHitsChunk at a time: those a packet leaves are packed again only
+    /// among the rays of their chunk, so a caller that passes this many at once (the
+    /// renderer's groups) gives them the most company.
+    static constexpr int kHitsChunk = 256;
     void firstHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, int count, const double* t0s,
                    const double* t1s, const double* pixel_angles, SurfaceHit* hits);
     /// Whether firstHits marches rays four at a time and albedosEach looks its points up together
