@@ -252,6 +252,63 @@ class FixedCircles final : public ShapeSource {
   std::vector<Shape> shapes_;
 };
 
+TEST(MaterialShapes, DrawnTileIsEveryTexelsCoverageComposited) {
+  // Rotated ellipses 2-30 texels long (at angles that include 0 and 90 degrees, where a row's
+  // range of texels comes from one slab only) and some partly outside the tile, drawn by
+  // drawShapeLayer, against every texel of the tile composited by shapeCoverage directly:
+  // the texels the drawing skips must be those whose coverage is 0, so the tile is the same to
+  // the bit.
+  const double t = 0.004, pi = std::acos(-1.0);
+  const int n = 48;
+  std::vector<Shape> shapes;
+  std::uint64_t state = 12345;
+  auto uniform = [&state]() {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) * (1.0 / 9007199254740992.0);
+  };
+  const double angles[] = {0.0, pi / 2, pi, -pi / 2, 1e-12, pi / 2 + 1e-12};
+  for (int k = 0; k < 60; ++k) {
+    Shape s;
+    s.cx = -0.02 + uniform() * (n * t + 0.04);
+    s.cy = -0.02 + uniform() * (n * t + 0.04);
+    s.a = t * (1.0 + 14.0 * uniform());  // never inside one texel (drawn by its area there)
+    s.b = s.a * (0.1 + 0.9 * uniform());
+    const double theta = k < 6 ? angles[k] : 2.0 * pi * uniform();
+    s.cos_t = std::cos(theta);
+    s.sin_t = std::sin(theta);
+    s.albedo = static_cast<float>(0.1 + 0.8 * uniform());
+    s.height = static_cast<float>(0.01 * uniform());
+    s.key = uniform();
+    s.id = static_cast<std::uint64_t>(k);
+    shapes.push_back(s);
+  }
+  const FixedCircles source(shapes);
+  LayerStats none;  // density 0: drawn exactly
+  const std::size_t count = static_cast<std::size_t>(n) * n;
+  std::vector<float> albedo(count, 0.3f), height(count, 0.0f);
+  drawShapeLayer({0.0, 0.0, t, n}, source, none, albedo.data(), height.data());
+
+  std::vector<Shape> order = shapes;
+  std::sort(order.begin(), order.end(), [](const Shape& p, const Shape& q) { return p.key < q.key; });
+  int covered = 0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      float a = 0.3f, h = 0.0f;
+      for (const Shape& s : order) {
+        const double c = shapeCoverage(s, (i + 0.5) * t, (j + 0.5) * t, t);
+        if (c <= 0.0) continue;
+        const auto fc = static_cast<float>(c);
+        a = a * (1.0f - fc) + fc * s.albedo;
+        h = h * (1.0f - fc) + fc * s.height;
+      }
+      covered += a != 0.3f;
+      const std::size_t k = static_cast<std::size_t>(j) * n + i;
+      ASSERT_EQ(albedo[k], a) << i << " " << j;
+      ASSERT_EQ(height[k], h) << i << " " << j;
+    }
+  EXPECT_GT(covered, static_cast<int>(count) / 4);  // the shapes do cover much of the tile
+}
+
 TEST(MaterialShapes, ShapesCoverTexelsByTheirAreaInsideOneTexelOrAcrossSeveral) {
   // Texels of 10 mm from the origin; white circles drawn over black ground.
   const double t = 0.01, pi = std::acos(-1.0);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "agrivo/core/check.h"
@@ -21,6 +22,9 @@ double segmentIntegral(double x, double h, double r) {
 // Area of the disc above the line y = h (h >= 0) between x0 <= x1.
 double areaAbove(double x0, double x1, double h, double r) {
   const double s = halfChord(h, r);
+  // [x0, x1] beside the chord [-s, s]: both ends clamp to one of its ends, and the two
+  // integrals are the same value (0 exactly, without their square roots and arcsines).
+  if (x0 >= s || x1 <= -s) return 0.0;
   return segmentIntegral(std::clamp(x1, -s, s), h, r) -
          segmentIntegral(std::clamp(x0, -s, s), h, r);
 }
@@ -32,7 +36,10 @@ double circleRectArea(double x0, double x1, double y0, double y1, double r) {
   if (y0 > y1) std::swap(y0, y1);
   if (y0 < 0.0) {
     if (y1 < 0.0) return circleRectArea(x0, x1, -y1, -y0, r);
-    return circleRectArea(x0, x1, 0.0, -y0, r) + circleRectArea(x0, x1, 0.0, y1, r);
+    // Both halves of a rectangle across y = 0, each above that line after reflection
+    // (the area above y = 0 computed once for both: the same value).
+    const double above_axis = areaAbove(x0, x1, 0.0, r);
+    return (above_axis - areaAbove(x0, x1, -y0, r)) + (above_axis - areaAbove(x0, x1, y1, r));
   }
   return areaAbove(x0, x1, y0, r) - areaAbove(x0, x1, y1, r);
 }
@@ -143,9 +150,35 @@ void drawExact(const TileRequest& req, const ShapeSource& source, float* albedo,
   for (const Drawn& dr : drawn) {
     const Shape& s = shapes[static_cast<std::size_t>(dr.shape)];
     const int i0 = dr.i0, i1 = dr.i1, j0 = dr.j0, j1 = dr.j1;
+    // An ellipse's texels in a row: shapeCoverage is 0 where the texel centre lies outside
+    // the rotated rectangle |u| < a + h, |v| < b + h (h half a texel), which in a row is an
+    // interval of x. Its texels and one more on each side (for the rounding) are looked at;
+    // the others would give 0 and are skipped, so the tile is the same.
+    const bool ellipse_rows = !dr.single && !s.rect;
+    const double reach_u = s.a + 0.5 * t, reach_v = s.b + 0.5 * t;
     for (int j = j0; j <= j1; ++j) {
       const double py = req.y0 + (j + 0.5) * t;
-      for (int i = i0; i <= i1; ++i) {
+      int row_i0 = i0, row_i1 = i1;
+      if (ellipse_rows) {
+        const double dy = py - s.cy;
+        double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
+        // |dx cos + dy sin| < reach_u and |-dx sin + dy cos| < reach_v, each a slab in dx.
+        auto slab = [&](double gain, double offset, double reach) {
+          if (std::abs(gain) < 1e-9) return;
+          const double e0 = (-reach - offset) / gain, e1 = (reach - offset) / gain;
+          lo = std::max(lo, std::min(e0, e1));
+          hi = std::min(hi, std::max(e0, e1));
+        };
+        slab(s.cos_t, dy * s.sin_t, reach_u);
+        slab(-s.sin_t, dy * s.cos_t, reach_v);
+        if (!(lo <= hi)) continue;
+        // Texel i's centre is x0 + (i + 0.5) t.
+        const double first = std::floor((s.cx + lo - req.x0) / t - 0.5) - 1.0;
+        const double last = std::ceil((s.cx + hi - req.x0) / t - 0.5) + 1.0;
+        if (first > static_cast<double>(row_i0)) row_i0 = first > static_cast<double>(i1) ? i1 + 1 : static_cast<int>(first);
+        if (last < static_cast<double>(row_i1)) row_i1 = last < static_cast<double>(i0) ? i0 - 1 : static_cast<int>(last);
+      }
+      for (int i = row_i0; i <= row_i1; ++i) {
         const double px = req.x0 + (i + 0.5) * t;
         const double c = dr.single ? std::min(1.0, (s.rect ? 4.0 : std::numbers::pi) * s.a * s.b / (t * t))
                                    : shapeCoverage(s, px, py, t);
