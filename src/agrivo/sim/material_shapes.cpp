@@ -152,8 +152,9 @@ void drawExact(const TileRequest& req, const ShapeSource& source, float* albedo,
     const int i0 = dr.i0, i1 = dr.i1, j0 = dr.j0, j1 = dr.j1;
     // An ellipse's texels in a row: shapeCoverage is 0 where the texel centre lies outside
     // the rotated rectangle |u| < a + h, |v| < b + h (h half a texel), which in a row is an
-    // interval of x. Its texels and one more on each side (for the rounding) are looked at;
-    // the others would give 0 and are skipped, so the tile is the same.
+    // interval of x. The texels whose centres lie in it, widened by a thousandth of a texel
+    // on each side (far more than the rounding of either computation), are looked at; the
+    // others would give 0 and are skipped, so the tile is the same.
     const bool ellipse_rows = !dr.single && !s.rect;
     const double reach_u = s.a + 0.5 * t, reach_v = s.b + 0.5 * t;
     for (int j = j0; j <= j1; ++j) {
@@ -173,8 +174,8 @@ void drawExact(const TileRequest& req, const ShapeSource& source, float* albedo,
         slab(-s.sin_t, dy * s.cos_t, reach_v);
         if (!(lo <= hi)) continue;
         // Texel i's centre is x0 + (i + 0.5) t.
-        const double first = std::floor((s.cx + lo - req.x0) / t - 0.5) - 1.0;
-        const double last = std::ceil((s.cx + hi - req.x0) / t - 0.5) + 1.0;
+        const double first = std::ceil((s.cx + lo - req.x0) / t - 0.5 - 1e-3);
+        const double last = std::floor((s.cx + hi - req.x0) / t - 0.5 + 1e-3);
         if (first > static_cast<double>(row_i0)) row_i0 = first > static_cast<double>(i1) ? i1 + 1 : static_cast<int>(first);
         if (last < static_cast<double>(row_i1)) row_i1 = last < static_cast<double>(i0) ? i0 - 1 : static_cast<int>(last);
       }
