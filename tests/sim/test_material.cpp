@@ -289,7 +289,9 @@ TEST(MaterialShapes, DrawnTileIsEveryTexelsCoverageComposited) {
   drawShapeLayer({0.0, 0.0, t, n}, source, none, albedo.data(), height.data());
 
   std::vector<Shape> order = shapes;
-  std::sort(order.begin(), order.end(), [](const Shape& p, const Shape& q) { return p.key < q.key; });
+  // (The drawing's compositing order: by key, then id.)
+  std::sort(order.begin(), order.end(),
+            [](const Shape& p, const Shape& q) { return p.key != q.key ? p.key < q.key : p.id < q.id; });
   int covered = 0;
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < n; ++i) {

@@ -176,8 +176,8 @@ void drawExact(const TileRequest& req, const ShapeSource& source, float* albedo,
         // Texel i's centre is x0 + (i + 0.5) t.
         const double first = std::ceil((s.cx + lo - req.x0) / t - 0.5 - 1e-3);
         const double last = std::floor((s.cx + hi - req.x0) / t - 0.5 + 1e-3);
-        if (first > static_cast<double>(row_i0)) row_i0 = first > static_cast<double>(i1) ? i1 + 1 : static_cast<int>(first);
-        if (last < static_cast<double>(row_i1)) row_i1 = last < static_cast<double>(i0) ? i0 - 1 : static_cast<int>(last);
+        row_i0 = static_cast<int>(std::clamp(first, static_cast<double>(i0), static_cast<double>(i1) + 1.0));
+        row_i1 = static_cast<int>(std::clamp(last, static_cast<double>(i0) - 1.0, static_cast<double>(i1)));
       }
       for (int i = row_i0; i <= row_i1; ++i) {
         const double px = req.x0 + (i + 0.5) * t;
