@@ -384,6 +384,34 @@ TEST(Renderer, GroundRowsWithoutBoxesEqualTheGeneralPath) {
     }
 }
 
+TEST(Renderer, ReliefFootprintScaleTradesTheReliefsDetail) {
+  // Soil under the tilted rig at half its resolution (the same field of view): 2x2
+  // frames with the relief at its default level, one and two levels coarser, against 4x4
+  // (whose relief is a level finer). The coarser the relief, the farther the frame lies from
+  // the reference; the scale 1 is the default frame to the bit.
+  auto scene = materialScene("soil");
+  Camera cam = monoCamera();
+  cam.width = 320;
+  cam.height = 240;
+  cam.fx = cam.fy = 535.0 / 2;
+  cam.cx = 159.5;
+  cam.cy = 119.5;
+  const SE3d pose = SE3d::fromYaw(0.1, {0.03, 0.0, 0.0});
+  auto frame = [&](int ss, double scale) {
+    RenderOptions o;
+    o.supersampling = ss;
+    o.relief_footprint_scale = scale;
+    return Renderer(scene, cam, monoMount(), o).renderRadiance(pose, 0);
+  };
+  const cv::Mat ref = frame(4, 1.0);
+  const cv::Mat by_default = Renderer(scene, cam, monoMount()).renderRadiance(pose, 0);
+  const cv::Mat one = frame(2, 1.0), two = frame(2, 2.0), four = frame(2, 4.0);
+  EXPECT_EQ(cv::norm(one, by_default, cv::NORM_INF), 0.0);
+  const double e1 = cv::norm(one, ref), e2 = cv::norm(two, ref), e4 = cv::norm(four, ref);
+  EXPECT_GT(e2, 1.15 * e1);
+  EXPECT_GT(e4, 1.15 * e2);
+}
+
 TEST(Renderer, InvalidInputsAreRejected) {
   auto scene = analyticScene(1);
   Camera bad = monoCamera();
@@ -392,6 +420,11 @@ TEST(Renderer, InvalidInputsAreRejected) {
   RenderOptions o;
   o.supersampling = 0;
   EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), o), InvalidArgument);
+  for (const double scale : {0.0, -1.0, 1.0 / 32, 17.0, std::numeric_limits<double>::quiet_NaN()}) {
+    RenderOptions r;
+    r.relief_footprint_scale = scale;
+    EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), r), InvalidArgument) << scale;
+  }
 }
 
 }  // namespace agrivo::sim::test

@@ -87,6 +87,8 @@ bool RenderOptions::Check(std::string* why) const {
   if (supersampling < 1 || supersampling > 8) return fail("supersampling must be in [1, 8]");
   if (threads < 1 || threads > 256) return fail("threads must be in [1, 256]");
   if (packet_lanes != 4 && packet_lanes != 8) return fail("packet_lanes must be 4 or 8");
+  if (!(relief_footprint_scale >= 1.0 / 16.0 && relief_footprint_scale <= 16.0))
+    return fail("relief_footprint_scale must be in [1/16, 16]");
   return true;
 }
 
@@ -212,22 +214,28 @@ void Renderer::groundHits(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs,
   double m_t1[kChunk], m_angle[kChunk];
   Terrain::Sampler::SurfaceHit m_g[kChunk];
   int m_index[kChunk];
+  const double scale = options_.relief_footprint_scale;
+  double scaled[kChunk];
   for (int base = 0; base < n; base += kChunk) {
     const int m = std::min(kChunk, n - base);
+    const double* angles = footprint_angles + base;  // the chunk's, times the relief's scale
+    if (scale != 1.0) {
+      for (int k = 0; k < m; ++k) scaled[k] = angles[k] * scale;
+      angles = scaled;
+    }
     bool any_cell = false;
     for (int k = 0; raster && k < m && !any_cell; ++k) any_cell = raster->hasCell(samples[base + k]);
     if (!any_cell) {
-      sampler.firstHits(o, dirs + base, m, kZeros, t1s + base, footprint_angles + base, g + base);
+      sampler.firstHits(o, dirs + base, m, kZeros, t1s + base, angles, g + base);
       continue;
     }
     // t1 <= t0 = 0: an empty range (a ray that does not descend).
-    const int marched =
-        raster->hits(samples + base, dirs + base, footprint_angles + base, t1s + base, m, g + base, m_index);
+    const int marched = raster->hits(samples + base, dirs + base, angles, t1s + base, m, g + base, m_index);
     for (int i = 0; i < marched; ++i) {
       const int k = base + m_index[i];
       m_dirs[i] = dirs[k];
       m_t1[i] = t1s[k];
-      m_angle[i] = footprint_angles[k];
+      m_angle[i] = angles[m_index[i]];
     }
     if (marched > 0) {
       sampler.firstHits(o, m_dirs, marched, kZeros, m_t1, m_angle, m_g);

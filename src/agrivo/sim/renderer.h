@@ -32,6 +32,15 @@ struct RenderOptions {
   /// The widest lanes of that march: 8 (eight rays at a time where the CPU has AVX-512,
   /// otherwise four; Terrain::Sampler::setPacketLanes) or 4. The same images either way.
   int packet_lanes = 8;
+  /// The footprint angle the march and the raster's hits take the relief's level from, times this
+  /// (the raster picks the levels it draws by the unscaled one: where they differ, rays go to the
+  /// march):
+  /// 1 (default) takes the level whose texels are 0.5-1 sub-sample footprints wide; 2 takes
+  /// the relief one level coarser (faster, and coarser geometry: seen by seed 000's tilted
+  /// camera, soil took 0.64 of its time with 1.5 times the error against a 4x4 reference,
+  /// build/bin/render_quality; docs/simulator_speed_log.md), 0.5 one level finer. The texture's
+  /// filtering keeps the sub-sample's own footprint. In [1/16, 16].
+  double relief_footprint_scale = 1.0;
   bool Check(std::string* why) const;
 };
 
