@@ -412,6 +412,30 @@ TEST(Renderer, ReliefFootprintScaleTradesTheReliefsDetail) {
   EXPECT_GT(e4, 1.15 * e2);
 }
 
+TEST(Renderer, RasterOptionsReachTheRaster) {
+  // Soil under the tilted rig at half its resolution. Allowed 8 vertices a sub-sample, the
+  // raster draws the tilted camera's levels, and the frame is the march's but for a few
+  // pixels; split along one diagonal only (not on or above the surface), its cells let rays
+  // through the relief and many more pixels differ: so the options reach the raster.
+  auto scene = materialScene("soil");
+  const Camera cam = monoCamera().scaled(320, 240);
+  const SE3d pose = SE3d::fromYaw(0.1, {0.03, 0.0, 0.0});
+  RenderOptions march, drawn, one_diagonal;
+  march.raster_ground = false;
+  drawn.raster.max_vertices_per_sample = 8.0;
+  one_diagonal.raster.max_vertices_per_sample = 8.0;
+  one_diagonal.raster.conservative_diagonal = false;
+  const cv::Mat m = Renderer(scene, cam, monoMount(), march).renderRadiance(pose, 0);
+  auto differing = [&](const RenderOptions& o) {
+    cv::Mat diff;
+    cv::absdiff(Renderer(scene, cam, monoMount(), o).renderRadiance(pose, 0), m, diff);
+    return cv::countNonZero(diff > 1e-6);
+  };
+  const int with_raster = differing(drawn), with_one_diagonal = differing(one_diagonal);
+  EXPECT_LE(with_raster, 8) << with_raster << " pixels differ";
+  EXPECT_GT(with_one_diagonal, 10 * with_raster + 10) << with_one_diagonal << " against " << with_raster;
+}
+
 TEST(Renderer, InvalidInputsAreRejected) {
   auto scene = analyticScene(1);
   Camera bad = monoCamera();
@@ -424,6 +448,16 @@ TEST(Renderer, InvalidInputsAreRejected) {
     RenderOptions r;
     r.relief_footprint_scale = scale;
     EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), r), InvalidArgument) << scale;
+  }
+  for (const double v : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    RenderOptions r;
+    r.raster.max_vertices_per_sample = v;
+    EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), r), InvalidArgument) << v;
+  }
+  for (const double f : {-0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
+    RenderOptions r;
+    r.raster.min_fraction = f;
+    EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), r), InvalidArgument) << f;
   }
 }
 

@@ -66,6 +66,9 @@ class GroundRaster {
   static constexpr int kForward = 16;
 
   explicit GroundRaster(GroundRasterOptions options = {}) : options_(options) {}
+  /// For the next build() (the Renderer keeps one raster per thread and passes its options).
+  void setOptions(const GroundRasterOptions& options) { options_ = options; }
+  const GroundRasterOptions& options() const { return options_; }
 
   /// The visibility of one frame. rays[k] (camera frame, unit; z = NaN: none) is sub-sample
   /// k = (v * width + u) * ss^2 + sy * ss + sx of pixel (u, v) (the Renderer's order), seen

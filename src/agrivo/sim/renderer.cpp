@@ -89,6 +89,9 @@ bool RenderOptions::Check(std::string* why) const {
   if (packet_lanes != 4 && packet_lanes != 8) return fail("packet_lanes must be 4 or 8");
   if (!(relief_footprint_scale >= 1.0 / 16.0 && relief_footprint_scale <= 16.0))
     return fail("relief_footprint_scale must be in [1/16, 16]");
+  if (!(raster.max_vertices_per_sample > 0.0)) return fail("raster.max_vertices_per_sample must be > 0");
+  if (!(raster.min_fraction >= 0.0 && raster.min_fraction <= 1.0))
+    return fail("raster.min_fraction must be in [0, 1]");
   return true;
 }
 
@@ -667,6 +670,7 @@ cv::Mat Renderer::renderRadiance(const SE3d& T_w_b, TimeNs t_ns) const {
   const GroundRaster* raster = nullptr;
   if (options_.raster_ground && !scene_->ground->isFlat()) {
     thread_local GroundRaster ground_raster;
+    ground_raster.setOptions(options_.raster);
     const SE3d T_w_s = T_w_b * T_BS_;
     ground_raster.build(*scene_->ground, camera_, T_w_s.rotation(), T_w_s.translation(), rays_s_.data(),
                         pixel_angle_.data(), options_.supersampling, scene_->max_range_m);
