@@ -118,6 +118,8 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   const Eigen::Matrix3d R_sw = R_ws.transpose();
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const bool pinhole = camera.model == DistortionModel::kNone;
+  // Vertices eight at a time and cells sixteen at a time where the CPU can (the same values).
+  const bool sixteen = options_.packets && sixteenLanesAvailable();
   // Whether the box of vertices [ia, ib) x [ja, jb) (texel indices), heights [z0, z1], may be
   // seen: its corners' projections (a corner behind the camera or outside the lens model
   // counts as seen) span a box that meets the image, with a margin for the lens's curvature.
@@ -168,6 +170,14 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
           const Eigen::Vector3d p_i = R_sw.col(0) * ((static_cast<double>(i) + 0.5) * g.texel) - R_sw * o_w;
           std::size_t q = g.base + static_cast<std::size_t>(i - g.i0) * static_cast<std::size_t>(g.nj) +
                           static_cast<std::size_t>(ja - g.j0);
+          if (pinhole && sixteen) {
+            // Eight at a time, the same values ([ja, jb) lies in one tile: its heights are consecutive).
+            const Eigen::Vector3d c1 = R_sw.col(1), c2 = R_sw.col(2);
+            projectRun(col + (ja & mask), static_cast<int>(jb - ja), static_cast<double>(ja), g.texel, p_i.data(),
+                       c1.data(), c2.data(), camera.fx, camera.fy, camera.cx, camera.cy, ss, heights_.data() + q,
+                       pu_.data() + q, pv_.data() + q, pw_.data() + q);
+            continue;
+          }
           for (std::int64_t j = ja; j < jb; ++j, ++q) {
             const float h = col[j & mask];
             heights_[q] = h;
@@ -281,6 +291,11 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     CellSetup cs[8];
     for (int ai = 0; ai + 1 < g.ni; ++ai)
       for (int aj = 0; aj + 1 < g.nj;) {
+        if (sixteen && aj + 16 < g.nj) {
+          drawCells16(g, ai, aj, W2, H2, row_index.data(), col_index.data(), levels_drawn, slot);
+          aj += 16;
+          continue;
+        }
         if (eight && aj + 8 < g.nj) {
           const unsigned drawn = setUpCells(g, ai, aj, W2, H2, cs);
           for (int l = 0; l < 8; ++l)

@@ -124,6 +124,20 @@ class GroundRaster {
   /// with AVX2): bit l of the result says whether cell aj + l covers a sub-sample, and out[l] is
   /// then its set-up, the same as build()'s one by one.
   unsigned setUpCells(const Grid& g, int ai, int aj, int W2, int H2, CellSetup* out) const;
+  /// Whether drawCells16 and projectRun can run here (x86-64 with AVX-512 F, DQ and VL).
+  static bool sixteenLanesAvailable();
+  /// Draws cells (ai, aj .. aj + 15) of grid g, all inside it, into a frame of W2 x H2
+  /// sub-samples (ground_raster_cells16.cpp): the same cells, depths and order as setUp and
+  /// drawCell one by one.
+  void drawCells16(const Grid& g, int ai, int aj, int W2, int H2, const std::size_t* row_index,
+                   const std::size_t* col_index, std::uint8_t* levels, std::uint8_t slot);
+  /// build()'s projection of `count` vertices of one grid column with a pinhole camera, eight
+  /// at a time: vertex j (texel index j0 + j along y) of height heights[j]; p_i, col1, col2 the
+  /// column's camera-frame terms (build()); the same values as build() one by one into h_out,
+  /// u_out, v_out, w_out (u NaN behind the camera).
+  static void projectRun(const float* heights, int count, double j0, double texel, const double* p_i,
+                         const double* col1, const double* col2, double fx, double fy, double cx, double cy,
+                         int ss, float* h_out, float* u_out, float* v_out, float* w_out);
   [[gnu::always_inline]] inline bool hitOne(std::size_t k, const Eigen::Vector3d& d_w, double footprint_angle,
                                             double t_end, Terrain::Sampler::SurfaceHit* out) const;
 
