@@ -66,11 +66,14 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
       const double t_bot = std::min(max_range, (min_h_ - oz) * inv_dz);
       if (!(t_top < t_bot)) continue;
       const int l = static_cast<int>(sampler.levelFor(t_top * fa));
-      if (l != static_cast<int>(sampler.levelFor(t_bot * fa))) continue;
+      // The level at the ray's top serves it until its footprint asks for a coarser one (hit()).
+      double t_end_l = t_bot;
+      if (l != static_cast<int>(sampler.levelFor(t_bot * fa)))
+        t_end_l = std::min(t_bot, std::ldexp(terrain.finestTexel(), l + 1) / fa);
       Box& b = boxes[static_cast<std::size_t>(l)];
       b.samples += kSparse * kSparse;
       b.add(o_w.x() + t_top * d.x(), o_w.y() + t_top * d.y());
-      b.add(o_w.x() + t_bot * d.x(), o_w.y() + t_bot * d.y());
+      b.add(o_w.x() + t_end_l * d.x(), o_w.y() + t_end_l * d.y());
     }
 
   // 2. Each level's vertex grid: heights from the tiles, projected.
@@ -331,6 +334,8 @@ bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint
 
 int GroundRaster::hits(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
                        const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const {
+  if (options_.packets && sixteenLanesAvailable())
+    return hitPackets8(samples, dirs, footprint_angles, t_ends, count, out, left);
   if (options_.packets && Terrain::Sampler::packetMarchAvailable())
     return hitPackets(samples, dirs, footprint_angles, t_ends, count, out, left);
   return hitEach(samples, dirs, footprint_angles, t_ends, count, out, left);
@@ -352,7 +357,7 @@ int GroundRaster::hitEach(const std::size_t* samples, const Eigen::Vector3d* dir
   return n_left;
 }
 
-inline bool GroundRaster::hitOne(std::size_t k, const Eigen::Vector3d& d, double footprint_angle, double t_end,
+inline bool GroundRaster::hitOne(std::size_t k, const Eigen::Vector3d& d, double footprint_angle, [[maybe_unused]] double t_end,
                                  Terrain::Sampler::SurfaceHit* out) const {
   if (!hasCell(k)) return false;
   const std::int32_t id = cell_[k];
@@ -362,13 +367,14 @@ inline bool GroundRaster::hitOne(std::size_t k, const Eigen::Vector3d& d, double
   const double inv_dz = 1.0 / dz;
   const double t_top = std::max(0.0, (max_h_ - oz) * inv_dz);
   const double t_bot = (min_h_ - oz) * inv_dz;
-  // The march would cross this ray's relief at the grid's level all along it (as build()
-  // assumed from its neighbours) only if its footprint asks for that level at both ends:
-  // Sampler::levelFor(f) is L exactly where f / finestTexel() lies in [2^L, 2^(L+1)) (the
-  // finest level below, the coarsest above), as g.r_lo, g.r_hi hold.
-  if (!(t_top * footprint_angle * inv_texel0_ >= g.r_lo) ||
-      !(std::min(t_bot, t_end) * footprint_angle * inv_texel0_ < g.r_hi))
-    return false;
+  // The march crosses this ray's relief at the level its footprint asks for where the ray
+  // enters the relief's range, and stays at that level at least until the footprint asks for
+  // a coarser one (Sampler::levelFor(f) is L exactly where f / finestTexel() lies in
+  // [2^L, 2^(L+1)), the finest level below, the coarsest above, as g.r_lo, g.r_hi hold). So
+  // the grid's level must be the one at the ray's top, and its crossing (below) must lie
+  // before the footprint leaves the level.
+  const double r_top = t_top * footprint_angle * inv_texel0_;
+  if (!(r_top >= g.r_lo) || !(r_top < g.r_hi)) return false;
   const double du = d.x() * g.inv_texel, dw = d.y() * g.inv_texel;
   // The ray in the grid's coordinates (vertex (i0, j0) at 0): g(t) = (gx + t du, gy + t dw).
   const double gx = g.gx, gy = g.gy;
@@ -436,6 +442,8 @@ inline bool GroundRaster::hitOne(std::size_t k, const Eigen::Vector3d& d, double
   }
   // Entering a cell below its surface: the ray crossed it before (the raster's rounding).
   if (tau == 0.0 && t_in > t_top) return false;
+  // Where the footprint asks for a coarser level, the march may look at another surface.
+  if (!((t_in + tau) * footprint_angle * inv_texel0_ < g.r_hi * kLevelMargin)) return false;
   out->t = t_in + tau;
   out->dzdx = (e10 + kk * (wa + tau * dw)) * g.inv_texel;
   out->dzdy = (e01 + kk * (ua + tau * du)) * g.inv_texel;

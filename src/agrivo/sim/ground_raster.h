@@ -64,6 +64,9 @@ class GroundRaster {
  public:
   /// Cells hit() walks forward from the one the raster found, at most.
   static constexpr int kForward = 16;
+  /// A crossing is the raster's only where the footprint is below this fraction of the next
+  /// coarser level's (the march's own test of where it goes coarser rounds differently).
+  static constexpr double kLevelMargin = 1.0 - 1e-6;
 
   explicit GroundRaster(GroundRasterOptions options = {}) : options_(options) {}
   /// For the next build() (the Renderer keeps one raster per thread and passes its options).
@@ -119,6 +122,14 @@ class GroundRaster {
   /// hits() four rays at a time (ground_raster_packets.cpp; x86-64 with AVX2, elsewhere hitEach).
   int hitPackets(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
                  const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;
+  /// hits() eight rays at a time (ground_raster_cells16.cpp; x86-64 with AVX-512, where
+  /// sixteenLanesAvailable): the same hits.
+  int hitPackets8(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
+                  const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;
+  /// The lanes' hits for L = 4 or 8 (ground_raster_hits_lanes.h).
+  template <int L>
+  int hitLanes(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
+               const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;
   /// The set-ups of the eight cells (ai, aj .. aj + 7) of grid g, all inside it, for drawing
   /// into a frame of W2 x H2 sub-samples (build(), step 3; ground_raster_packets.cpp, x86-64
   /// with AVX2): bit l of the result says whether cell aj + l covers a sub-sample, and out[l] is

@@ -1,5 +1,6 @@
-// GroundRaster::build's cells sixteen at a time, and its vertices eight at a time, on x86-64
-// CPUs with AVX-512 (F, DQ and VL): drawCells16 and projectRun.
+// GroundRaster's lanes on x86-64 CPUs with AVX-512 (F, DQ and VL): build()'s cells sixteen at
+// a time (drawCells16), its vertices eight at a time (projectRun), and hits() eight rays at a
+// time (hitPackets8: hitLanes<8>, ground_raster_hits_lanes.h, the same hits as one by one).
 //
 // Under a tilted camera each level is drawn where its cells are finer than the footprint, so
 // most cells are smaller than a sub-sample: their boxes hold no sub-sample, one, or two.
@@ -35,7 +36,18 @@ namespace agrivo::sim {
 
 #include <immintrin.h>
 
+#include "agrivo/sim/packet_math.h"
+#include "agrivo/sim/packet_math8.h"
+#include "agrivo/sim/ground_raster_hits_lanes.h"
+
 namespace agrivo::sim {
+
+int GroundRaster::hitPackets8(const std::size_t* samples, const Eigen::Vector3d* dirs,
+                              const double* footprint_angles, const double* t_ends, int count,
+                              Terrain::Sampler::SurfaceHit* out, int* left) const {
+  return hitLanes<8>(samples, dirs, footprint_angles, t_ends, count, out, left);
+}
+
 namespace {
 
 typedef float F16 __attribute__((vector_size(64)));
@@ -204,7 +216,6 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, co
 void GroundRaster::projectRun(const float* heights, int count, double j0, double texel, const double* p_i,
                               const double* col1, const double* col2, double fx, double fy, double cx, double cy,
                               int ss, float* h_out, float* u_out, float* v_out, float* w_out) {
-  typedef float F8 __attribute__((vector_size(32)));
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const D8h lane = {0, 1, 2, 3, 4, 5, 6, 7};
   const double ssd = static_cast<double>(ss);
@@ -260,6 +271,11 @@ void GroundRaster::drawCells16(const Grid&, int, int, int, int, const std::size_
                                std::uint8_t) {}
 void GroundRaster::projectRun(const float*, int, double, double, const double*, const double*, const double*, double,
                               double, double, double, int, float*, float*, float*, float*) {}
+int GroundRaster::hitPackets8(const std::size_t* samples, const Eigen::Vector3d* dirs,
+                              const double* footprint_angles, const double* t_ends, int count,
+                              Terrain::Sampler::SurfaceHit* out, int* left) const {
+  return hitEach(samples, dirs, footprint_angles, t_ends, count, out, left);
+}
 
 #endif
 
