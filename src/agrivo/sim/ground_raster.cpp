@@ -103,6 +103,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     g.r_hi = l + 1 >= terrain.options().levels ? kInf : std::ldexp(1.0, l + 1);
     g.gx = o_w.x() * g.inv_texel - 0.5 - static_cast<double>(g.i0);
     g.gy = o_w.y() * g.inv_texel - 0.5 - static_cast<double>(g.j0);
+    g.samples = static_cast<double>(b.samples);
     g.ni = static_cast<int>(i1 - g.i0 + 1);
     g.nj = static_cast<int>(j1 - g.j0 + 1);
     g.base = total;
@@ -219,6 +220,9 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   for (std::size_t gi = 0; gi < grids_.size(); ++gi) {
     const Grid& g = grids_[gi];
     const auto slot = static_cast<std::uint8_t>(gi);
+    // A level whose cells overlap many times over is left to the march (its rays find no cell
+    // of their own level, so they are marched).
+    if (boxSamples(g, W2, H2) > options_.max_box_samples_per_sample * g.samples) continue;
     const auto nj = static_cast<std::size_t>(g.nj);
     // Cell (ai, aj)'s set-up into *out; false: it covers no sub-sample.
     auto setUp = [&](int ai, int aj, CellSetup* out) {
@@ -311,6 +315,32 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
         ++aj;
       }
   }
+}
+
+double GroundRaster::boxSamples(const Grid& g, int W2, int H2) const {
+  constexpr int kCostStride = 8;
+  const auto nj = static_cast<std::size_t>(g.nj);
+  const float last_x = static_cast<float>(W2 - 1), last_y = static_cast<float>(H2 - 1);
+  double sum = 0.0;
+  int rows = 0;  // (none in a grid of fewer than kCostStride / 2 + 2 vertex rows: drawn)
+  for (int ai = kCostStride / 2; ai + 1 < g.ni; ai += kCostStride, ++rows) {
+    const std::size_t q0 = g.base + static_cast<std::size_t>(ai) * nj;
+    const float* u = pu_.data() + q0;
+    const float* v = pv_.data() + q0;
+    float row_sum = 0.f;
+    for (std::size_t j = 0; j + 1 < nj; ++j) {
+      const float lo_x = std::min(std::min(u[j], u[j + 1]), std::min(u[j + nj], u[j + nj + 1]));
+      const float hi_x = std::max(std::max(u[j], u[j + 1]), std::max(u[j + nj], u[j + nj + 1]));
+      const float lo_y = std::min(std::min(v[j], v[j + 1]), std::min(v[j + nj], v[j + nj + 1]));
+      const float hi_y = std::max(std::max(v[j], v[j + 1]), std::max(v[j + nj], v[j + nj + 1]));
+      // (NaN corners, behind the camera, and boxes outside the image count nothing.)
+      const float w = std::min(hi_x, last_x) - std::max(lo_x, 0.f) + 1.f;
+      const float h = std::min(hi_y, last_y) - std::max(lo_y, 0.f) + 1.f;
+      if (w > 0.f && h > 0.f) row_sum += w * h;
+    }
+    sum += static_cast<double>(row_sum);
+  }
+  return rows == 0 ? 0.0 : sum * kCostStride;
 }
 
 bool GroundRaster::sameCells(const GroundRaster& other) const {

@@ -53,6 +53,13 @@ struct GroundRasterOptions {
   /// march: drawing one has a cost per frame besides its cells (its buffers, every ray's
   /// lookup), which a few rays do not repay.
   double min_fraction = 0.05;
+  /// A level whose cells' boxes in the image hold more sub-samples than this for each
+  /// sub-sample asking for the level (estimated from every 8th row of cells) is left to the
+  /// march: its cells overlap many times over, and drawing them all costs more than marching
+  /// to the first. Seed 000's tilted camera: 8-21 over soil, sugar beet, gravel, sand and
+  /// weeds, 35-86 over grass's three finest levels; seed 001's downward camera: 2.8-2.9 over
+  /// soil and sugar beet, 25 over grass (docs/simulator_speed_log.md).
+  double max_box_samples_per_sample = 24.0;
   /// hits() takes four rays at a time, and build() sets up eight cells at a time, in the lanes
   /// of vector operations, where the CPU can (Terrain::Sampler::packetMarchAvailable): the same
   /// operations as one by one, lane by lane, so the same cells and hits; false: one by one (for
@@ -115,7 +122,11 @@ class GroundRaster {
     std::size_t base = 0;         // first vertex in heights_
     double gx = 0.0, gy = 0.0;    // the camera centre in the grid's coordinates (vertex (i0, j0) at 0)
     double r_lo = 0.0, r_hi = 0.0;  // footprints / finest texel asking for this level: [r_lo, r_hi)
+    double samples = 0.0;           // sub-samples asking for it (step 1's estimate)
   };
+  /// Sub-samples the boxes of grid g's cells hold in the image, estimated from every
+  /// kCostStride-th row of cells (build(), before drawing).
+  double boxSamples(const Grid& g, int W2, int H2) const;
   /// hits() one ray at a time.
   int hitEach(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
               const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;

@@ -4,8 +4,10 @@
 // projections), and the drawing itself (drawCell), shared by build()'s cell loop and its
 // eight-lane set-up (ground_raster_packets.cpp). Internal to the simulator.
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 namespace agrivo::sim {
 
@@ -24,11 +26,88 @@ struct CellSetup {
 /// A sample on an edge shared by two triangles goes to both.
 constexpr float kRasterEdge = -1e-4f;
 
+/// A box wider or taller than this many sub-samples is drawn line by line over the part of
+/// each line its triangles may cover (drawCellSpans), not over the whole box: a blade of
+/// grass or a stone's flank seen from the side projects to a long thin triangle in a large box.
+constexpr int kSpanWidth = 4;
+
+/// Where along a row (x: sub-samples from the box's first column) weights a + x sa and
+/// b + x sb and the third, 1 - both, may all be >= kRasterEdge: [*lo, *hi] widened to hold it
+/// (unchanged if nowhere).
+inline void widenSpan(float a, float b, float sa, float sb, float* lo, float* hi) {
+  float t_lo = -std::numeric_limits<float>::infinity(), t_hi = std::numeric_limits<float>::infinity();
+  auto clip = [&](float v, float sv) {
+    if (sv > 0.f) {
+      t_lo = std::max(t_lo, (kRasterEdge - v) / sv);
+    } else if (sv < 0.f) {
+      t_hi = std::min(t_hi, (kRasterEdge - v) / sv);
+    } else if (!(v >= kRasterEdge)) {
+      t_lo = std::numeric_limits<float>::infinity();
+    }
+  };
+  clip(a, sa);
+  clip(b, sb);
+  clip(1.f - a - b, -(sa + sb));
+  if (!(t_lo <= t_hi)) return;
+  *lo = std::min(*lo, t_lo);
+  *hi = std::max(*hi, t_hi);
+}
+
+/// drawCell for a large box, along its longer side: each row's (or column's) sub-samples from
+/// one before to one after the span its triangles may cover (widenSpan), their weights
+/// evaluated at each sub-sample (not summed along the row), with drawCell's test and
+/// 1 / depth. (The weights' tolerance, kRasterEdge, is far above their rounding, so a
+/// sub-sample inside a triangle is taken either way.)
+inline void drawCellSpans(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index,
+                          float* depth, std::int32_t* cell, std::uint8_t* level, std::uint8_t slot) {
+  // Lines along u (x, or y for a tall box), stepped along v: the weights' steps along each.
+  const bool by_rows = c.x1 - c.x0 >= c.y1 - c.y0;
+  const int u1 = by_rows ? c.x1 - c.x0 : c.y1 - c.y0, v1 = by_rows ? c.y1 - c.y0 : c.x1 - c.x0;
+  const float su1a = by_rows ? c.s1a : c.t1a, su1b = by_rows ? c.s1b : c.t1b;
+  const float su2a = by_rows ? c.s2a : c.t2a, su2d = by_rows ? c.s2d : c.t2d;
+  const float sv1a = by_rows ? c.t1a : c.s1a, sv1b = by_rows ? c.t1b : c.s1b;
+  const float sv2a = by_rows ? c.t2a : c.s2a, sv2d = by_rows ? c.t2d : c.s2d;
+  const float last = static_cast<float>(u1);
+  for (int v = 0; v <= v1; ++v) {
+    const auto fv = static_cast<float>(v);
+    const float a1 = c.r1a + fv * sv1a, b1 = c.r1b + fv * sv1b;
+    const float a2 = c.r2a + fv * sv2a, d2 = c.r2d + fv * sv2d;
+    float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
+    widenSpan(a1, b1, su1a, su1b, &lo, &hi);
+    widenSpan(a2, d2, su2a, su2d, &lo, &hi);
+    if (!(lo <= hi)) continue;
+    // (Clamped to the box before the conversions: the span may be unbounded.)
+    const int ua = static_cast<int>(std::max(0.f, std::min(last, lo - 1.f)));
+    const int ub = std::min(u1, static_cast<int>(std::max(0.f, std::min(last, hi + 1.f))) + 1);
+    for (int u = ua; u <= ub; ++u) {
+      const auto fu = static_cast<float>(u);
+      const float l1a = a1 + fu * su1a, l1b = b1 + fu * su1b, l2a = a2 + fu * su2a, l2d = d2 + fu * su2d;
+      float w;
+      if (l1a >= kRasterEdge && l1b >= kRasterEdge && 1.f - l1a - l1b >= kRasterEdge)
+        w = c.wc + l1a * (c.wa - c.wc) + l1b * (c.wb - c.wc);
+      else if (l2a >= kRasterEdge && l2d >= kRasterEdge && 1.f - l2a - l2d >= kRasterEdge)
+        w = c.wc + l2a * (c.wa - c.wc) + l2d * (c.wd - c.wc);
+      else
+        continue;
+      const std::size_t k = by_rows ? row_index[c.y0 + v] + col_index[c.x0 + u] : row_index[c.y0 + u] + col_index[c.x0 + v];
+      if (!(w > depth[k])) continue;
+      depth[k] = w;
+      cell[k] = c.id;
+      if (level) level[k] = slot;
+    }
+  }
+}
+
 /// Draws the cell: each sub-sample of its box inside one of its triangles whose interpolated
 /// 1 / depth exceeds depth[k] takes it, and the cell's id (and, with several grids, its grid's
-/// slot). row_index[y] + col_index[x] is sub-sample (x, y)'s index k.
+/// slot). row_index[y] + col_index[x] is sub-sample (x, y)'s index k. A box wider or taller
+/// than kSpanWidth goes to drawCellSpans.
 inline void drawCell(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index,
                      float* depth, std::int32_t* cell, std::uint8_t* level, std::uint8_t slot) {
+  if (c.x1 - c.x0 >= kSpanWidth || c.y1 - c.y0 >= kSpanWidth) {
+    drawCellSpans(c, row_index, col_index, depth, cell, level, slot);
+    return;
+  }
   float r1a = c.r1a, r1b = c.r1b, r2a = c.r2a, r2d = c.r2d;
   for (int y = c.y0; y <= c.y1; ++y, r1a += c.t1a, r1b += c.t1b, r2a += c.t2a, r2d += c.t2d) {
     float l1a = r1a, l1b = r1b, l2a = r2a, l2d = r2d;

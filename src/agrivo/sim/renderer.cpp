@@ -92,6 +92,7 @@ bool RenderOptions::Check(std::string* why) const {
   if (!(raster.max_vertices_per_sample > 0.0)) return fail("raster.max_vertices_per_sample must be > 0");
   if (!(raster.min_fraction >= 0.0 && raster.min_fraction <= 1.0))
     return fail("raster.min_fraction must be in [0, 1]");
+  if (!(raster.max_box_samples_per_sample > 0.0)) return fail("raster.max_box_samples_per_sample must be > 0");
   return true;
 }
 
@@ -311,10 +312,10 @@ template <class SunVisibility>
   // many cells, rather than in a pixel's two rows (2-3 % fewer instructions). Where the raster
   // finds most of them, pixel by pixel (its tables are in that order).
   const bool by_rows = raster == nullptr && all_rays_valid_;
-  // By sub-sample rows with 2x2 sub-samples and no shadows, the rays are set up and their
+  // With 2x2 sub-samples, every one with a ray, and no shadows, the rays are set up and their
   // lights prepared four at a time in vector lanes where the CPU can (ground_row_packets.h:
-  // the same values); otherwise one by one.
-  const bool lanes = by_rows && nss == 4 && unshadowed && options_.packet_march &&
+  // the same values), in either order; otherwise one by one.
+  const bool lanes = all_rays_valid_ && nss == 4 && unshadowed && options_.packet_march &&
                      Terrain::Sampler::packetMarchAvailable();
   GroundRowLanes row;
   Eigen::Vector3f cam_rays[kChunk];
@@ -334,7 +335,7 @@ template <class SunVisibility>
     const int u1 = std::min(W, u0 + group);
     const int row_rays = (u1 - u0) * ss;  // rays of one sub-sample row of the group (by_rows)
     int n = 0;
-    if (lanes) {
+    if (lanes && by_rows) {
       for (int sy = 0; sy < ss; ++sy)
         for (int u = u0; u < u1; ++u) {
           const std::size_t pix = pix0 + static_cast<std::size_t>(u);
@@ -345,6 +346,19 @@ template <class SunVisibility>
         }
       // (samples[] is left unset: groundHits reads it only with a raster, and the rows go by
       // sub-sample rows only without one.)
+      setUpRaysLanes(row, cam_rays, angle, n, dirs, footprint_angle, t1);
+    } else if (lanes) {
+      // Pixel by pixel, for the raster (every sub-sample has a ray).
+      for (int u = u0; u < u1; ++u) {
+        const std::size_t pix = pix0 + static_cast<std::size_t>(u);
+        first[u - u0] = n;
+        for (int k = 0; k < nss; ++k, ++n) {
+          cam_rays[n] = rays_s_[pix * nss + k];
+          angle[n] = pixel_angle_[pix];
+          samples[n] = pix * static_cast<std::size_t>(nss) + static_cast<std::size_t>(k);
+        }
+      }
+      first[u1 - u0] = n;
       setUpRaysLanes(row, cam_rays, angle, n, dirs, footprint_angle, t1);
     } else if (by_rows) {
       for (int sy = 0; sy < ss; ++sy)
