@@ -145,7 +145,12 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     const double margin = 0.05 * (W + H);
     return hi_u >= -margin && lo_u <= W + margin && hi_v >= -margin && lo_v <= H + margin;
   };
-  for (const Grid& g : grids_) {
+  // A grid's vertex rows: those boxSamples reads (pass 0), or the others (pass 1).
+  auto project = [&](const Grid& g, int pass) {
+    auto inPass = [&](std::int64_t i) {
+      const std::int64_t r = (i - g.i0) % kCostStride;
+      return (r == kCostStride / 2 || r == kCostStride / 2 + 1) == (pass == 0);
+    };
     // Tile by tile: each tile's part of the grid read from it, unless the tile's box (its
     // square, from the terrain's lowest point to the tile's highest) projects outside the
     // image (a bounding box of the grid holds many such tiles under a tilted camera).
@@ -155,7 +160,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
         const std::int64_t ja = std::max(g.j0, tj << shift), jb = std::min(g.j0 + g.nj, (tj + 1) << shift);
         auto clear = [&] {
           for (std::int64_t i = ia; i < ib; ++i)
-            for (std::int64_t j = ja; j < jb; ++j)
+            for (std::int64_t j = ja; inPass(i) && j < jb; ++j)
               pu_[g.base + static_cast<std::size_t>(i - g.i0) * static_cast<std::size_t>(g.nj) +
                   static_cast<std::size_t>(j - g.j0)] = nan;
         };
@@ -169,6 +174,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
           continue;
         }
         for (std::int64_t i = ia; i < ib; ++i) {
+          if (!inPass(i)) continue;
           const float* col = tile->height.data() + static_cast<std::size_t>(i & mask) * static_cast<std::size_t>(stride);
           // The vertex in the camera frame: R_sw (p - o), linear in x, y and the height.
           const Eigen::Vector3d p_i = R_sw.col(0) * ((static_cast<double>(i) + 0.5) * g.texel) - R_sw * o_w;
@@ -206,6 +212,22 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
           }
         }
       }
+  };
+  // Each grid's rows that estimate its drawing's cost first: a grid whose cells overlap many
+  // times over is left to the march (its rays find no cell of their own level), and its other
+  // vertices are not projected. So are the coarser grids after it (grids_ go from fine to
+  // coarse): their levels average the same spikes (blades of grass) into a smooth surface,
+  // which the march crosses in a few steps, so drawing them does not pay either.
+  std::vector<char> skipped(grids_.size(), 0);
+  for (std::size_t gi = 0; gi < grids_.size(); ++gi) {
+    const Grid& g = grids_[gi];
+    if (gi > 0 && skipped[gi - 1]) {
+      skipped[gi] = 1;
+      continue;
+    }
+    project(g, 0);
+    skipped[gi] = boxSamples(g, W2, H2) > options_.max_box_samples_per_sample * g.samples;
+    if (!skipped[gi]) project(g, 1);
   }
 
   // 3. The cells, two triangles each, into the sub-samples of their level (nearest wins). A
@@ -220,9 +242,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   for (std::size_t gi = 0; gi < grids_.size(); ++gi) {
     const Grid& g = grids_[gi];
     const auto slot = static_cast<std::uint8_t>(gi);
-    // A level whose cells overlap many times over is left to the march (its rays find no cell
-    // of their own level, so they are marched).
-    if (boxSamples(g, W2, H2) > options_.max_box_samples_per_sample * g.samples) continue;
+    if (skipped[gi]) continue;
     const auto nj = static_cast<std::size_t>(g.nj);
     // Cell (ai, aj)'s set-up into *out; false: it covers no sub-sample.
     auto setUp = [&](int ai, int aj, CellSetup* out) {
@@ -318,7 +338,6 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
 }
 
 double GroundRaster::boxSamples(const Grid& g, int W2, int H2) const {
-  constexpr int kCostStride = 8;
   const auto nj = static_cast<std::size_t>(g.nj);
   const float last_x = static_cast<float>(W2 - 1), last_y = static_cast<float>(H2 - 1);
   double sum = 0.0;

@@ -124,8 +124,10 @@ class GroundRaster {
     double r_lo = 0.0, r_hi = 0.0;  // footprints / finest texel asking for this level: [r_lo, r_hi)
     double samples = 0.0;           // sub-samples asking for it (step 1's estimate)
   };
-  /// Sub-samples the boxes of grid g's cells hold in the image, estimated from every
-  /// kCostStride-th row of cells (build(), before drawing).
+  /// Every kCostStride-th row of a grid's cells estimates what drawing them costs.
+  static constexpr int kCostStride = 8;
+  /// Sub-samples the boxes of grid g's cells hold in the image, estimated from the cells of
+  /// rows kCostStride / 2, 3 kCostStride / 2, ... (build(), before drawing).
   double boxSamples(const Grid& g, int W2, int H2) const;
   /// hits() one ray at a time.
   int hitEach(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
