@@ -3,7 +3,7 @@
 // Benchmark) whose work is fixed, so that callgrind's instruction counts can be compared between
 // versions.
 //
-//   build/bin/render_frames MATERIAL [FRAMES=3] [tilted|down] [packets=1|0|4] [RASTER_VERTICES=1]
+//   build/bin/render_frames MATERIAL [FRAMES=3] [tilted|down] [packets=1|0|4] [RASTER_VERTICES=8]
 //
 // Instructions a frame, without the first frames' cold tile cache: run it under
 // `valgrind --tool=callgrind` with 6 and with 2 frames and divide the difference by 4.
@@ -30,10 +30,10 @@ int main(int argc, char** argv) {
   using namespace agrivo;
   using namespace agrivo::sim;
   if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
-    std::printf("usage: render_frames MATERIAL [FRAMES=3] [tilted|down] [packets=1|0|4] [RASTER_VERTICES=1]\n"
+    std::printf("usage: render_frames MATERIAL [FRAMES=3] [tilted|down] [packets=1|0|4] [RASTER_VERTICES=8]\n"
                 "  packets: 1 the lane march at its widest (default), 4 four lanes only, 0 one by one\n"
-                "  RASTER_VERTICES: the raster's max_vertices_per_sample (RenderOptions::raster; 8 draws\n"
-                "    the tilted camera's levels too)\n");
+                "  RASTER_VERTICES: the raster's max_vertices_per_sample (RenderOptions::raster; the\n"
+                "    default 8 draws the tilted camera's levels too, 1 marches its rays)\n");
     return argc < 2 ? 2 : 0;
   }
   try {
@@ -42,7 +42,8 @@ int main(int argc, char** argv) {
     const bool down = argc > 3 && std::string(argv[3]) == "down";
     const int packets_arg = argc > 4 ? std::atoi(argv[4]) : 1;
     const bool packets = packets_arg != 0;
-    const double raster_vertices = argc > 5 ? std::atof(argv[5]) : 1.0;
+    const double default_vertices = GroundRasterOptions().max_vertices_per_sample;
+    const double raster_vertices = argc > 5 ? std::atof(argv[5]) : default_vertices;
     if (frames < 1) throw std::invalid_argument("FRAMES must be >= 1");
     auto scene = std::make_shared<Scene>();
     scene->ground = std::make_shared<Terrain>(makeMaterial(material, 1));
@@ -74,7 +75,7 @@ int main(int argc, char** argv) {
       }
     }
     const std::string raster =
-        raster_vertices == 1.0 ? "" : ", raster vertices " + std::to_string(raster_vertices).substr(0, 6);
+        raster_vertices == default_vertices ? "" : ", raster vertices " + std::to_string(raster_vertices).substr(0, 6);
     std::printf("%s %s, %d frames, packets %s%s: best %.1f ms a frame, image hash %016llx\n", material.c_str(),
                 down ? "down" : "tilted", frames, !packets ? "off" : packets_arg == 4 ? "in 4 lanes" : "on",
                 raster.c_str(), best_ms, static_cast<unsigned long long>(hash));

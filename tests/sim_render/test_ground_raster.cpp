@@ -81,18 +81,45 @@ TEST(GroundRaster, HitsAreTheMarchsUnderTheDownwardRig) {
   EXPECT_GT(differ_one_diagonal, 10 * differ + 10) << differ_one_diagonal << " against " << differ;
 }
 
-// A tilted camera uses each level at its own footprint: a cell is no larger than a sub-sample
-// and drawing it would cost more than marching, so the raster leaves every ray to the march.
-TEST(GroundRaster, LeavesTheTiltedRigToTheMarch) {
+// A tilted camera uses each level at its own footprint, about 3 vertices a sub-sample: the
+// raster draws those levels too (cells of up to 2 x 2 sub-samples in vector lanes), and its
+// hits are the march's; limited to cells larger than a sub-sample, it leaves every ray to the
+// march, and the frame is the march's to the bit.
+TEST(GroundRaster, DrawsTheTiltedRigsLevelsUnlessLimitedToLargeCells) {
   auto scene = analyticScene(3, 0.08);
   const Camera cam = monoCamera().scaled(320, 240);
   const Agreement a = compare(*scene, cam, monoMount(), GroundRasterOptions());
-  EXPECT_EQ(a.covered, 0);
-  RenderOptions on, off;
+  EXPECT_GT(a.covered, a.samples / 2) << a.covered << " of " << a.samples;
+  EXPECT_LE(static_cast<double>(a.differ), 1e-4 * static_cast<double>(a.covered)) << a.differ;
+  GroundRasterOptions large_cells;
+  large_cells.max_vertices_per_sample = 1.0;
+  EXPECT_EQ(compare(*scene, cam, monoMount(), large_cells).covered, 0);
+  RenderOptions on, limited, off;
+  limited.raster = large_cells;
   off.raster_ground = false;
   const cv::Mat x = Renderer(scene, cam, monoMount(), on).renderRadiance(SE3d(), 0);
   const cv::Mat y = Renderer(scene, cam, monoMount(), off).renderRadiance(SE3d(), 0);
-  EXPECT_EQ(cv::norm(x, y, cv::NORM_INF), 0.0);
+  const cv::Mat z = Renderer(scene, cam, monoMount(), limited).renderRadiance(SE3d(), 0);
+  EXPECT_EQ(cv::norm(z, y, cv::NORM_INF), 0.0);
+  cv::Mat diff;
+  cv::absdiff(x, y, diff);
+  const int changed = cv::countNonZero(diff > 1e-6);
+  EXPECT_LE(changed, 3) << changed << " pixels differ";
+}
+
+// Grass seen from the side: its blades' cells overlap many times over, and the raster leaves
+// its levels to the march (GroundRasterOptions::max_box_samples_per_sample); allowed to, it
+// draws them, and its hits are still the march's.
+TEST(GroundRaster, LeavesOverlappingLevelsToTheMarch) {
+  auto scene = materialScene("grass");
+  const Camera cam = monoCamera().scaled(320, 240);
+  const Agreement a = compare(*scene, cam, monoMount(), GroundRasterOptions());
+  EXPECT_EQ(a.covered, 0);
+  GroundRasterOptions any_overlap;
+  any_overlap.max_box_samples_per_sample = 1e9;
+  const Agreement b = compare(*scene, cam, monoMount(), any_overlap);
+  EXPECT_GT(b.covered, b.samples / 2) << b.covered << " of " << b.samples;
+  EXPECT_LE(static_cast<double>(b.differ), 1e-3 * static_cast<double>(b.covered)) << b.differ;
 }
 
 // Allowed more vertices per sub-sample, the raster draws the tilted camera's levels too, each

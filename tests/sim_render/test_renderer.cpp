@@ -314,14 +314,18 @@ TEST(Renderer, GroundRowsWithoutBoxesEqualTheGeneralPath) {
   // A height field with no boxes is rendered by its own row loop (renderGroundRow); a box far
   // behind the camera, seen by no ray, sends the same frame through the general one (castRays
   // and shade). Both do the same operations, so the frames are equal to the bit: over relief
-  // under both rigs (the downward one through the raster), with and without shadows, and under
-  // a tilted lens whose model ends inside the image (sub-samples without a ray: the row loop
-  // then keeps the pixels' order without the raster).
-  enum class Rig { kTilted, kTiltedLensEdge, kDown };
-  for (const Rig rig : {Rig::kTilted, Rig::kTiltedLensEdge, Rig::kDown})
+  // under both rigs (through the raster), under the tilted one with the raster left out (the
+  // march alone, its rays by sub-sample rows), with and without shadows, and under a tilted
+  // lens whose model ends inside the image (sub-samples without a ray: the row loop then sets
+  // them up one by one).
+  enum class Rig { kTilted, kTiltedMarch, kTiltedLensEdge, kDown };
+  for (const Rig rig : {Rig::kTilted, Rig::kTiltedMarch, Rig::kTiltedLensEdge, Rig::kDown})
     for (const bool shadows : {false, true}) {
       const bool down = rig == Rig::kDown;
-      const char* name = down ? "down" : (rig == Rig::kTilted ? "tilted" : "tilted, lens edge");
+      const char* name = down                        ? "down"
+                         : rig == Rig::kTilted       ? "tilted"
+                         : rig == Rig::kTiltedMarch  ? "tilted, march"
+                                                     : "tilted, lens edge";
       auto lean = down ? materialScene("soil") : analyticScene(4, 0.03);
       if (shadows) {
         ShadowCaster own;
@@ -337,6 +341,7 @@ TEST(Renderer, GroundRowsWithoutBoxesEqualTheGeneralPath) {
       general->boxes.push_back(behind);
       RenderOptions o;
       o.supersampling = 2;
+      if (rig == Rig::kTiltedMarch) o.raster.max_vertices_per_sample = 1.0;
       // The tilted rig at half its resolution (the same field of view); the downward one as it
       // is, where the raster finds most rays' cells.
       Camera cam = down ? downCamera() : monoCamera();
@@ -356,14 +361,14 @@ TEST(Renderer, GroundRowsWithoutBoxesEqualTheGeneralPath) {
       }
       const SE3d mount = down ? downMount() : monoMount();
       const SE3d pose = SE3d::fromYaw(0.2, {0.05, -0.1, 0.0});
-      // Which way the ground rows find their hits: the raster under the downward rig, the march
-      // alone under the tilted one (its rays by sub-sample rows where every sub-sample has one).
-      GroundRaster raster;
+      // Which way the ground rows find their hits: the raster, or the march alone (its rays by
+      // sub-sample rows where every sub-sample has one).
+      GroundRaster raster(o.raster);
       const Rays rays = raysOf(cam, o.supersampling);
       const SE3d T_ws = pose * mount;
       raster.build(*lean->ground, cam, T_ws.rotation(), T_ws.translation(), rays.dirs.data(), rays.angle.data(),
                    o.supersampling, lean->max_range_m);
-      EXPECT_EQ(raster.drawn(), down) << name;
+      EXPECT_EQ(raster.drawn(), rig != Rig::kTiltedMarch) << name;
       const auto no_ray = std::count_if(rays.dirs.begin(), rays.dirs.end(),
                                         [](const Eigen::Vector3f& r) { return std::isnan(r.z()); });
       if (rig == Rig::kTiltedLensEdge) {

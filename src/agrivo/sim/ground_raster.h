@@ -7,22 +7,28 @@
 //  1. Which mip levels to draw, and where: the march crosses the relief at the level of the
 //     footprint t * angle, which grows along the ray. From a sparse subset of the rays, the
 //     ground each level is asked for all along a ray (where it enters the terrain's height
-//     range and where it leaves it) is boxed. A level is drawn where its cells are larger
-//     than the sub-samples (options.max_vertices_per_sample), as under the downward rig.
+//     range and where it leaves it, or where the footprint asks for a coarser level) is
+//     boxed. A level is drawn unless its grid holds more than
+//     options.max_vertices_per_sample vertices for each sub-sample asking for it.
 //  2. Its grid vertices over that box are projected with the camera model (tiles whose box
 //     falls outside the image are skipped), and each bilinear cell is drawn as two triangles
 //     into a buffer of sub-samples with a depth test (on 1 / depth, interpolated affinely in
-//     the image). Each cell is split along the diagonal that keeps both triangles on or above
+//     the image), unless the boxes of its cells would hold many times the sub-samples asking
+//     for it (options.max_box_samples_per_sample: blades of grass seen from the side, which
+//     the march crosses more cheaply). Each cell is split along the diagonal that keeps both triangles on or above
 //     its bilinear surface, so a ray meets some cell's triangles before it meets any surface:
 //     the triangles drawn in front at a sub-sample belong to the first cell whose triangles
 //     the ray meets, and the ray's first crossing lies in that cell or in one after it.
 //  3. hit(): the ray's first crossing, walking forward from that cell over the cells it
 //     crosses (the same quadratic per cell as the march), where the ray's footprint asks for
-//     the cell's level all along it. A ray with no cell, another level, no crossing within a
-//     few cells, or one that enters a cell below its surface (rounding) is left to the march.
+//     the cell's level where the ray enters the relief's range and still at the crossing. A
+//     ray with no cell, another level, no crossing within a few cells, or one that enters a
+//     cell below its surface (rounding) is left to the march.
 // On x86-64 CPUs with AVX2, step 2's cells are set up eight at a time and step 3's rays taken
 // four at a time, in the lanes of vector operations doing the one-by-one operations in their
-// order (ground_raster_packets.cpp): the same cells and hits (GroundRasterOptions::packets).
+// order (ground_raster_packets.cpp); with AVX-512, the cells sixteen at a time, the vertices
+// and the rays eight at a time (ground_raster_cells16.cpp): the same cells and hits
+// (GroundRasterOptions::packets).
 // The hits are the march's: on the downward rig over soil, sugar beet, grass, weeds and
 // gravel, 0-2 sub-samples in 300,000 differ (tests/sim_render/test_ground_raster.cpp), and
 // no pixel of a frame by 1e-6 (docs/simulator.md, "Visibility by rasterization").
@@ -44,11 +50,12 @@ struct GroundRasterOptions {
   /// along (i, j)-(i+1, j+1), for comparison.
   bool conservative_diagonal = true;
   /// A level whose vertex grid has more than this many vertices per sub-sample seeing it is
-  /// left to the march. Drawing a cell costs about what marching two or three rays does, so
-  /// the raster pays where cells are larger than sub-samples: where the footprint is finer
-  /// than the finest level (the downward rig's ground), not where each level is used at its
-  /// own footprint (a tilted camera's receding ground: a vertex or more per sub-sample).
-  double max_vertices_per_sample = 1.0;
+  /// left to the march. Under the downward rig a level's cells are larger than the
+  /// sub-samples (under one vertex a sub-sample); a tilted camera uses each level at its own
+  /// footprint over a receding ground, about 3 vertices a sub-sample (seed 000's rig). With
+  /// the cells of up to 2 x 2 sub-samples drawn in vector lanes, drawing them pays there too
+  /// (docs/simulator_speed_log.md); 1 leaves the tilted camera to the march.
+  double max_vertices_per_sample = 8.0;
   /// A level seen by fewer than this fraction of the frame's sub-samples is left to the
   /// march: drawing one has a cost per frame besides its cells (its buffers, every ray's
   /// lookup), which a few rays do not repay.
@@ -56,9 +63,10 @@ struct GroundRasterOptions {
   /// A level whose cells' boxes in the image hold more sub-samples than this for each
   /// sub-sample asking for the level (estimated from every 8th row of cells) is left to the
   /// march: its cells overlap many times over, and drawing them all costs more than marching
-  /// to the first. Seed 000's tilted camera: 8-21 over soil, sugar beet, gravel, sand and
-  /// weeds, 35-86 over grass's three finest levels; seed 001's downward camera: 2.8-2.9 over
-  /// soil and sugar beet, 25 over grass (docs/simulator_speed_log.md).
+  /// to the first. So are the coarser levels after it. Seed 000's tilted camera: 8-21 over
+  /// soil, sugar beet, gravel, sand and weeds, 35-86 over grass's three finest levels; seed
+  /// 001's downward camera: 2.8-2.9 over soil and sugar beet, 25 over grass
+  /// (docs/simulator_speed_log.md).
   double max_box_samples_per_sample = 24.0;
   /// hits() takes four rays at a time, and build() sets up eight cells at a time, in the lanes
   /// of vector operations, where the CPU can (Terrain::Sampler::packetMarchAvailable): the same

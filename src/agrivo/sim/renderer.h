@@ -42,11 +42,10 @@ struct RenderOptions {
   /// filtering keeps the sub-sample's own footprint. In [1/16, 16].
   double relief_footprint_scale = 1.0;
   /// How the raster draws (GroundRasterOptions' defaults). Its max_vertices_per_sample
-  /// decides which levels it draws: at 1 only those whose cells are larger than the
-  /// sub-samples (the downward rig's), so the tilted camera's rays are marched; 8 draws the
-  /// tilted camera's levels too (the same images but for a few pixels, and slower on this
-  /// project's machines: docs/simulator_speed_log.md). max_vertices_per_sample > 0,
-  /// min_fraction in [0, 1].
+  /// decides which levels it draws: 8 (default) the tilted camera's levels too; 1 only those
+  /// whose cells are larger than the sub-samples (the downward rig's), so the tilted camera's
+  /// rays are marched (the same images but for a few pixels: docs/simulator.md).
+  /// max_vertices_per_sample > 0, min_fraction in [0, 1], max_box_samples_per_sample > 0.
   GroundRasterOptions raster;
   bool Check(std::string* why) const;
 };
