@@ -53,7 +53,10 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
       const std::size_t s0 = samples[k0];
       bool run = lanes == L && cand[c + L - 1] == cand[c] + L - 1;
       for (int l = 1; run && l < L; ++l) run = samples[k0 + l] == s0 + static_cast<std::size_t>(l);
-      if (run && one_grid) {
+      // (With several grids, a run whose cells all lie in one grid.)
+      const std::uint8_t slot = one_grid || !run ? 0 : level_[s0];
+      for (int l = 1; run && !one_grid && l < L; ++l) run = level_[s0 + static_cast<std::size_t>(l)] == slot;
+      if (run) {
         loadDirs(dirs + k0, &dx, &dy, &dz);
         std::memcpy(&fa, footprint_angles + k0, sizeof fa);
         std::memcpy(&t_end, t_ends + k0, sizeof t_end);
@@ -61,7 +64,7 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
         std::memcpy(&id, cell_.data() + s0, sizeof id);
         ai = __builtin_convertvector(id >> 16, D);
         aj = __builtin_convertvector(id & 0xFFFF, D);
-        const Grid& g = grids_[0];
+        const Grid& g = grids_[slot];
         inv_texel = V::splat(g.inv_texel);
         gx = V::splat(g.gx);
         gy = V::splat(g.gy);
