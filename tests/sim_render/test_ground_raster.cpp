@@ -165,17 +165,19 @@ TEST(GroundRaster, FramesAreTheMarchsButForAFewPixels) {
   EXPECT_EQ(cv::norm(a, c, cv::NORM_INF), 0.0);
 }
 
-// build() with its cells set up eight at a time (where the CPU can) finds the same cells as
-// one by one, and hits() four rays at a time gives hit()'s hits to the bit and leaves the same
-// rays to the march, in the same order: under the downward rig and over several levels.
+// build() with its cells set up sixteen at a time (AVX-512) or eight (AVX2), where the CPU
+// can, finds the same cells as one by one, and hits() eight or four rays at a time gives
+// hit()'s hits to the bit and leaves the same rays to the march, in the same order: under the
+// downward rig and over the tilted one's several levels.
 TEST(GroundRaster, PacketHitsAreTheOneByOneHits) {
   if (!Terrain::Sampler::packetMarchAvailable()) GTEST_SKIP() << "no AVX2 here: the raster works one by one";
   struct Case {
     const char* material;
     bool down;
   };
+  for (const int widest : {16, 8})
   for (const Case& c : {Case{"soil", true}, Case{"sugar_beet_weeds_uneven", true}, Case{"gravel", true},
-                        Case{"soil", false}}) {
+                        Case{"soil", false}, Case{"sugar_beet", false}}) {
     auto scene = materialScene(c.material);
     // The middle of seed 001's camera (its focal length), or the tilted one at half resolution.
     Camera cam = monoCamera().scaled(320, 240);
@@ -189,7 +191,7 @@ TEST(GroundRaster, PacketHitsAreTheOneByOneHits) {
     const SE3d T_ws = SE3d::fromYaw(0.4, {0.31, -0.17, 0.0}) * (c.down ? downMount() : monoMount());
     GroundRasterOptions each_options, packet_options;
     each_options.packets = false;
-    if (!c.down) each_options.max_vertices_per_sample = packet_options.max_vertices_per_sample = 8.0;
+    packet_options.widest_lanes = widest;
     constexpr int ss = 2;
     const Rays rays = raysOf(cam, ss);
     const Eigen::Matrix3d R = T_ws.rotation();
@@ -235,8 +237,8 @@ TEST(GroundRaster, PacketHitsAreTheOneByOneHits) {
     }
     // Most rays found by the raster under the downward rig; many under the tilted one.
     EXPECT_GT(found, static_cast<long>(rays.dirs.size() / (c.down ? 2 : 4))) << c.material;
-    std::printf("%-24s %s: %ld hits, %ld left to the march\n", c.material, c.down ? "down" : "tilted", found,
-                left_total);
+    std::printf("%-24s %s, %d lanes: %ld hits, %ld left to the march\n", c.material, c.down ? "down" : "tilted",
+                widest, found, left_total);
   }
 }
 

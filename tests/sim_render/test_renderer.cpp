@@ -464,6 +464,14 @@ TEST(Renderer, InvalidInputsAreRejected) {
     r.raster.min_fraction = f;
     EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), r), InvalidArgument) << f;
   }
+  for (const double b : {0.0, std::numeric_limits<double>::quiet_NaN()}) {
+    RenderOptions r;
+    r.raster.max_box_samples_per_sample = b;
+    EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), r), InvalidArgument) << b;
+  }
+  RenderOptions lanes;
+  lanes.raster.widest_lanes = 4;
+  EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), lanes), InvalidArgument);
 }
 
 }  // namespace agrivo::sim::test

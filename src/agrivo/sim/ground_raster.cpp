@@ -123,7 +123,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const bool pinhole = camera.model == DistortionModel::kNone;
   // Vertices eight at a time and cells sixteen at a time where the CPU can (the same values).
-  const bool sixteen = options_.packets && sixteenLanesAvailable();
+  const bool sixteen = options_.packets && options_.widest_lanes == 16 && sixteenLanesAvailable();
   // Whether the box of vertices [ia, ib) x [ja, jb) (texel indices), heights [z0, z1], may be
   // seen: its corners' projections (a corner behind the camera or outside the lens model
   // counts as seen) span a box that meets the image, with a margin for the lens's curvature.
@@ -383,7 +383,7 @@ bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint
 
 int GroundRaster::hits(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
                        const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const {
-  if (options_.packets && sixteenLanesAvailable())
+  if (options_.packets && options_.widest_lanes == 16 && sixteenLanesAvailable())
     return hitPackets8(samples, dirs, footprint_angles, t_ends, count, out, left);
   if (options_.packets && Terrain::Sampler::packetMarchAvailable())
     return hitPackets(samples, dirs, footprint_angles, t_ends, count, out, left);

@@ -73,6 +73,10 @@ struct GroundRasterOptions {
   /// operations as one by one, lane by lane, so the same cells and hits; false: one by one (for
   /// comparison).
   bool packets = true;
+  /// With packets, the widest lanes: 16, the cells sixteen at a time and the rays eight at a
+  /// time where the CPU has AVX-512 (otherwise as 8); 8, the cells eight and the rays four at a
+  /// time (AVX2). The same cells and hits either way.
+  int widest_lanes = 16;
 };
 
 class GroundRaster {
