@@ -341,18 +341,21 @@ double GroundRaster::boxSamples(const Grid& g, int W2, int H2) const {
   const auto nj = static_cast<std::size_t>(g.nj);
   const float last_x = static_cast<float>(W2 - 1), last_y = static_cast<float>(H2 - 1);
   double sum = 0.0;
-  int rows = 0;  // (none in a grid of fewer than kCostStride / 2 + 2 vertex rows: drawn)
+  int rows = 0;  // (none in a grid of fewer than kCostStride / 2 + 2 vertex rows: 0, drawn)
   for (int ai = kCostStride / 2; ai + 1 < g.ni; ai += kCostStride, ++rows) {
     const std::size_t q0 = g.base + static_cast<std::size_t>(ai) * nj;
     const float* u = pu_.data() + q0;
     const float* v = pv_.data() + q0;
     float row_sum = 0.f;
     for (std::size_t j = 0; j + 1 < nj; ++j) {
+      // A corner behind the camera (u NaN; its v is not set) counts nothing.
+      const float any_nan = u[j] + u[j + 1] + u[j + nj] + u[j + nj + 1];
+      if (!(any_nan == any_nan)) continue;
       const float lo_x = std::min(std::min(u[j], u[j + 1]), std::min(u[j + nj], u[j + nj + 1]));
       const float hi_x = std::max(std::max(u[j], u[j + 1]), std::max(u[j + nj], u[j + nj + 1]));
       const float lo_y = std::min(std::min(v[j], v[j + 1]), std::min(v[j + nj], v[j + nj + 1]));
       const float hi_y = std::max(std::max(v[j], v[j + 1]), std::max(v[j + nj], v[j + nj + 1]));
-      // (NaN corners, behind the camera, and boxes outside the image count nothing.)
+      // (Boxes outside the image count nothing.)
       const float w = std::min(hi_x, last_x) - std::max(lo_x, 0.f) + 1.f;
       const float h = std::min(hi_y, last_y) - std::max(lo_y, 0.f) + 1.f;
       if (w > 0.f && h > 0.f) row_sum += w * h;
