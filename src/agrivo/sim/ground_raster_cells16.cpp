@@ -63,15 +63,18 @@ inline F16 load16(const float* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-// std::min(a, b) and std::max(a, b), lane by lane (the same operand returned on ties and NaN).
-inline F16 vmin16(F16 a, F16 b) { return b < a ? b : a; }
-inline F16 vmax16(F16 a, F16 b) { return a < b ? b : a; }
 // Lane k's sign bit at bit k (a mask's lanes are all ones or all zeros).
-inline unsigned bits16(J16 m) { return static_cast<unsigned>(_mm512_movepi32_mask(reinterpret_cast<__m512i>(m))); }
+inline unsigned laneBits(J16 m) { return static_cast<unsigned>(_mm512_movepi32_mask(reinterpret_cast<__m512i>(m))); }
 inline F8h lowHalf(F16 v) { return __builtin_shufflevector(v, v, 0, 1, 2, 3, 4, 5, 6, 7); }
 inline F8h highHalf(F16 v) { return __builtin_shufflevector(v, v, 8, 9, 10, 11, 12, 13, 14, 15); }
 
 }  // namespace
+
+}  // namespace agrivo::sim
+
+#include "agrivo/sim/raster_cells_lanes.h"
+
+namespace agrivo::sim {
 
 bool GroundRaster::sixteenLanesAvailable() { return Terrain::Sampler::eightLanesAvailable(); }
 
@@ -95,51 +98,13 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, co
     const J8h hi = ge(highHalf(h00), highHalf(h10), highHalf(h01), highHalf(h11));
     along_ac = __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   }
-  auto corners = [&](const std::vector<float>& v, F16* p, F16* q, F16* r, F16* s) {
-    const F16 v00 = load16(v.data() + q00), v10 = load16(v.data() + q00 + nj);
-    const F16 v11 = load16(v.data() + q00 + nj + 1), v01 = load16(v.data() + q00 + 1);
-    *p = along_ac ? v00 : v10;
-    *q = along_ac ? v10 : v11;
-    *r = along_ac ? v11 : v01;
-    *s = along_ac ? v01 : v00;
-  };
-  F16 ax, bx, cx, dx, ay, by, cy, dy;
-  corners(pu_, &ax, &bx, &cx, &dx);
-  corners(pv_, &ay, &by, &cy, &dy);
-  const F16 zero = splat16(0.f), one = splat16(1.f), last_x = splat16(static_cast<float>(W2 - 1)),
-            last_y = splat16(static_cast<float>(H2 - 1));
-  const F16 lo_x = vmin16(vmin16(ax, bx), vmin16(cx, dx)), hi_x = vmax16(vmax16(ax, bx), vmax16(cx, dx));
-  const F16 lo_y = vmin16(vmin16(ay, by), vmin16(cy, dy)), hi_y = vmax16(vmax16(ay, by), vmax16(cy, dy));
-  J16 draw = (hi_x >= zero) & (lo_x <= last_x) & (hi_y >= zero) & (lo_y <= last_y);
-  if (bits16(draw) == 0) return;
-  const F16 area1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
-  const F16 area2 = (cx - ax) * (dy - ay) - (cy - ay) * (dx - ax);
-  const J16 abs_mask = J16{} + 0x7FFFFFFF;
-  const J16 ok1 = (F16)((J16)area1 & abs_mask) > splat16(1e-12f), ok2 = (F16)((J16)area2 & abs_mask) > splat16(1e-12f);
-  draw &= ok1 | ok2;
-  const F16 pad_x = splat16(1e-3f) * (one + (hi_x - lo_x)), pad_y = splat16(1e-3f) * (one + (hi_y - lo_y));
-  const F16 lx_raw = lo_x - pad_x, ly_raw = lo_y - pad_y;
-  const F16 lx = zero < lx_raw ? lx_raw : zero, ly = zero < ly_raw ? ly_raw : zero;
-  // (The lanes not drawn may hold NaN here: their conversions are not used.)
-  const J16 lxi = __builtin_convertvector(lx, J16), lyi = __builtin_convertvector(ly, J16);
-  const J16 x0 = lxi + (__builtin_convertvector(lxi, F16) < lx ? 1 : 0);
-  const J16 y0 = lyi + (__builtin_convertvector(lyi, F16) < ly ? 1 : 0);
-  const F16 hx = hi_x + pad_x, hy = hi_y + pad_y;
-  const J16 x1 = __builtin_convertvector(last_x < hx ? last_x : hx, J16);
-  const J16 y1 = __builtin_convertvector(last_y < hy ? last_y : hy, J16);
-  draw &= (x0 <= x1) & (y0 <= y1);
-  if (bits16(draw) == 0) return;
-  F16 wa, wb, wc, wd;
-  corners(pw_, &wa, &wb, &wc, &wd);
-  const F16 i1 = ok1 ? one / area1 : zero, i2 = ok2 ? one / area2 : zero;
-  const F16 s1a = (by - cy) * i1, s1b = (cy - ay) * i1, s2a = (cy - dy) * i2, s2d = (ay - cy) * i2;
-  const F16 t1a = (cx - bx) * i1, t1b = (ax - cx) * i1, t2a = (dx - cx) * i2, t2d = (cx - ax) * i2;
-  const F16 fx = __builtin_convertvector(x0, F16), fy0 = __builtin_convertvector(y0, F16);
-  const F16 minus_one = splat16(-1.f);
-  const F16 r1a = ok1 ? ((bx - fx) * (cy - fy0) - (by - fy0) * (cx - fx)) * i1 : minus_one;
-  const F16 r1b = ok1 ? ((cx - fx) * (ay - fy0) - (cy - fy0) * (ax - fx)) * i1 : minus_one;
-  const F16 r2a = ok2 ? ((cx - fx) * (dy - fy0) - (cy - fy0) * (dx - fx)) * i2 : minus_one;
-  const F16 r2d = ok2 ? ((ax - fx) * (cy - fy0) - (ay - fy0) * (cx - fx)) * i2 : minus_one;
+  CellLanes<F16, J16> c;
+  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, H2, &c)) return;
+  const J16 draw = c.draw, x0 = c.x0, x1 = c.x1, y0 = c.y0, y1 = c.y1;
+  const F16 r1a = c.r1a, r1b = c.r1b, r2a = c.r2a, r2d = c.r2d, s1a = c.s1a, s1b = c.s1b, s2a = c.s2a,
+            s2d = c.s2d, t1a = c.t1a, t1b = c.t1b, t2a = c.t2a, t2d = c.t2d, wa = c.wa, wb = c.wb, wc = c.wc,
+            wd = c.wd;
+  const F16 one = splat16(1.f);
   // The cells whose box holds at most 2 x 2 sub-samples: drawCell's weights at each of them
   // ((x0, y0), then x0 + 1, then the next row, as its loops add the steps), its test and its
   // 1 / depth.
@@ -161,10 +126,10 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, co
       const F16 w1 = wc + l1a[p] * (wa - wc) + l1b[p] * (wb - wc);
       const F16 w2 = wc + l2a[p] * (wa - wc) + l2d[p] * (wd - wc);
       w_at[p] = in1 ? w1 : w2;
-      take[p] = bits16(valid[p] & (in1 | in2));
+      take[p] = laneBits(valid[p] & (in1 | in2));
     }
   }
-  const unsigned big = bits16(draw & ~small);
+  const unsigned big = laneBits(draw & ~small);
   float* depth = depth_.data();
   std::int32_t* cell = cell_.data();
   // Lane by lane, in the cells' order: the depth test and the stores.
@@ -172,29 +137,7 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, co
     const int l = __builtin_ctz(todo);
     const auto id = static_cast<std::int32_t>((ai << 16) | (aj + l));
     if (big >> l & 1u) {
-      CellSetup c;
-      c.x0 = x0[l];
-      c.x1 = x1[l];
-      c.y0 = y0[l];
-      c.y1 = y1[l];
-      c.r1a = r1a[l];
-      c.r1b = r1b[l];
-      c.r2a = r2a[l];
-      c.r2d = r2d[l];
-      c.s1a = s1a[l];
-      c.s1b = s1b[l];
-      c.s2a = s2a[l];
-      c.s2d = s2d[l];
-      c.t1a = t1a[l];
-      c.t1b = t1b[l];
-      c.t2a = t2a[l];
-      c.t2d = t2d[l];
-      c.wa = wa[l];
-      c.wb = wb[l];
-      c.wc = wc[l];
-      c.wd = wd[l];
-      c.id = id;
-      drawCell(c, row_index, col_index, depth, cell, levels, slot);
+      drawCell(cellOfLane(c, l, id), row_index, col_index, depth, cell, levels, slot);
       continue;
     }
     const int x = x0[l], y = y0[l];

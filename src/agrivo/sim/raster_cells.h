@@ -31,6 +31,21 @@ constexpr float kRasterEdge = -1e-4f;
 /// grass or a stone's flank seen from the side projects to a long thin triangle in a large box.
 constexpr int kSpanWidth = 4;
 
+/// Whether a sub-sample whose weights are l1a, l1b (of p and q in pqr) and l2a, l2d (of p and s
+/// in prs) lies in one of the cell's triangles (pqr first), and its interpolated 1 / depth
+/// there (*w).
+inline bool insideCell(const CellSetup& c, float l1a, float l1b, float l2a, float l2d, float* w) {
+  if (l1a >= kRasterEdge && l1b >= kRasterEdge && 1.f - l1a - l1b >= kRasterEdge) {
+    *w = c.wc + l1a * (c.wa - c.wc) + l1b * (c.wb - c.wc);
+    return true;
+  }
+  if (l2a >= kRasterEdge && l2d >= kRasterEdge && 1.f - l2a - l2d >= kRasterEdge) {
+    *w = c.wc + l2a * (c.wa - c.wc) + l2d * (c.wd - c.wc);
+    return true;
+  }
+  return false;
+}
+
 /// Where along a row (x: sub-samples from the box's first column) weights a + x sa and
 /// b + x sb and the third, 1 - both, may all be >= kRasterEdge: [*lo, *hi] widened to hold it
 /// (unchanged if nowhere).
@@ -83,12 +98,7 @@ inline void drawCellSpans(const CellSetup& c, const std::size_t* row_index, cons
       const auto fu = static_cast<float>(u);
       const float l1a = a1 + fu * su1a, l1b = b1 + fu * su1b, l2a = a2 + fu * su2a, l2d = d2 + fu * su2d;
       float w;
-      if (l1a >= kRasterEdge && l1b >= kRasterEdge && 1.f - l1a - l1b >= kRasterEdge)
-        w = c.wc + l1a * (c.wa - c.wc) + l1b * (c.wb - c.wc);
-      else if (l2a >= kRasterEdge && l2d >= kRasterEdge && 1.f - l2a - l2d >= kRasterEdge)
-        w = c.wc + l2a * (c.wa - c.wc) + l2d * (c.wd - c.wc);
-      else
-        continue;
+      if (!insideCell(c, l1a, l1b, l2a, l2d, &w)) continue;
       const std::size_t k = by_rows ? row_index[c.y0 + v] + col_index[c.x0 + u] : row_index[c.y0 + u] + col_index[c.x0 + v];
       if (!(w > depth[k])) continue;
       depth[k] = w;
@@ -114,12 +124,7 @@ inline void drawCell(const CellSetup& c, const std::size_t* row_index, const std
     const std::size_t row = row_index[y];
     for (int x = c.x0; x <= c.x1; ++x, l1a += c.s1a, l1b += c.s1b, l2a += c.s2a, l2d += c.s2d) {
       float w;
-      if (l1a >= kRasterEdge && l1b >= kRasterEdge && 1.f - l1a - l1b >= kRasterEdge)
-        w = c.wc + l1a * (c.wa - c.wc) + l1b * (c.wb - c.wc);
-      else if (l2a >= kRasterEdge && l2d >= kRasterEdge && 1.f - l2a - l2d >= kRasterEdge)
-        w = c.wc + l2a * (c.wa - c.wc) + l2d * (c.wd - c.wc);
-      else
-        continue;
+      if (!insideCell(c, l1a, l1b, l2a, l2d, &w)) continue;
       const std::size_t k = row + col_index[x];
       if (!(w > depth[k])) continue;
       depth[k] = w;
