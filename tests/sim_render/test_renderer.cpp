@@ -441,6 +441,23 @@ TEST(Renderer, RasterOptionsReachTheRaster) {
   EXPECT_GT(with_one_diagonal, 10 * with_raster + 10) << with_one_diagonal << " against " << with_raster;
 }
 
+TEST(Renderer, AFrameDoesNotDependOnTheFramesBefore) {
+  // The raster's buffers are kept per thread, from frame to frame and from one renderer to the
+  // next: a frame rendered again, after frames at other poses and another rig's frame (another
+  // size), is the same to the bit.
+  auto scene = materialScene("soil");
+  const Camera cam = monoCamera().scaled(320, 240);
+  const Renderer tilted(scene, cam, monoMount());
+  const Renderer down(scene, downCamera(), downMount());
+  const SE3d pose = SE3d::fromYaw(0.1, {0.03, 0.0, 0.0});
+  const cv::Mat first = tilted.renderRadiance(pose, 0);
+  (void)tilted.renderRadiance(SE3d::fromYaw(2.0, {0.4, -0.3, 0.0}), 0);
+  (void)down.renderRadiance(SE3d::fromYaw(-0.5, {0.1, 0.2, 0.0}), 0);
+  (void)tilted.renderRadiance(SE3d::fromYaw(-1.2, {-0.2, 0.5, 0.0}), 0);
+  const cv::Mat again = tilted.renderRadiance(pose, 0);
+  EXPECT_EQ(cv::norm(first, again, cv::NORM_INF), 0.0);
+}
+
 TEST(Renderer, InvalidInputsAreRejected) {
   auto scene = analyticScene(1);
   Camera bad = monoCamera();
