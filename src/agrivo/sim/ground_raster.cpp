@@ -114,7 +114,6 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   // (cell_ and level_ are read only where depth_ says a cell was drawn: they need no clearing,
   // and level_ is not written where there is one grid.)
   cell_.resize(count);
-  if (grids_.size() > 1) level_.resize(count);
   heights_.resize(total);
   pu_.resize(total);
   pv_.resize(total);
@@ -217,18 +216,18 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   // times over is left to the march (its rays find no cell of their own level), and its other
   // vertices are not projected. So are the coarser grids after it (grids_ go from fine to
   // coarse): their levels average the same spikes (blades of grass) into a smooth surface,
-  // which the march crosses in a few steps, so drawing them does not pay either.
-  std::vector<char> skipped(grids_.size(), 0);
-  for (std::size_t gi = 0; gi < grids_.size(); ++gi) {
-    const Grid& g = grids_[gi];
-    if (gi > 0 && skipped[gi - 1]) {
-      skipped[gi] = 1;
-      continue;
-    }
+  // which the march crosses in a few steps, so drawing them does not pay either. The grids
+  // drawn are those before the first left.
+  std::size_t kept = 0;
+  for (; kept < grids_.size(); ++kept) {
+    const Grid& g = grids_[kept];
     project(g, 0);
-    skipped[gi] = boxSamples(g, W2, H2) > options_.max_box_samples_per_sample * g.samples;
-    if (!skipped[gi]) project(g, 1);
+    if (boxSamples(g, W2, H2) > options_.max_box_samples_per_sample * g.samples) break;
+    project(g, 1);
   }
+  grids_.resize(kept);
+  if (grids_.empty()) return;  // (depth_ is empty: no sub-sample has a cell)
+  if (grids_.size() > 1) level_.resize(count);
 
   // 3. The cells, two triangles each, into the sub-samples of their level (nearest wins). A
   // depth of 0 is no cell (1 / depth is positive in front of the camera).
@@ -242,7 +241,6 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   for (std::size_t gi = 0; gi < grids_.size(); ++gi) {
     const Grid& g = grids_[gi];
     const auto slot = static_cast<std::uint8_t>(gi);
-    if (skipped[gi]) continue;
     const auto nj = static_cast<std::size_t>(g.nj);
     // Cell (ai, aj)'s set-up into *out; false: it covers no sub-sample.
     auto setUp = [&](int ai, int aj, CellSetup* out) {
@@ -340,9 +338,8 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
 double GroundRaster::boxSamples(const Grid& g, int W2, int H2) const {
   const auto nj = static_cast<std::size_t>(g.nj);
   const float last_x = static_cast<float>(W2 - 1), last_y = static_cast<float>(H2 - 1);
-  double sum = 0.0;
-  int rows = 0;  // (none in a grid of fewer than kCostStride / 2 + 2 vertex rows: 0, drawn)
-  for (int ai = kCostStride / 2; ai + 1 < g.ni; ai += kCostStride, ++rows) {
+  double sum = 0.0;  // (0 in a grid of fewer than kCostStride / 2 + 2 vertex rows: drawn)
+  for (int ai = kCostStride / 2; ai + 1 < g.ni; ai += kCostStride) {
     const std::size_t q0 = g.base + static_cast<std::size_t>(ai) * nj;
     const float* u = pu_.data() + q0;
     const float* v = pv_.data() + q0;
@@ -362,7 +359,7 @@ double GroundRaster::boxSamples(const Grid& g, int W2, int H2) const {
     }
     sum += static_cast<double>(row_sum);
   }
-  return rows == 0 ? 0.0 : sum * kCostStride;
+  return sum * kCostStride;
 }
 
 bool GroundRaster::sameCells(const GroundRaster& other) const {
@@ -381,7 +378,10 @@ std::size_t GroundRaster::covered() const {
 
 bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint_angle, double t_end,
                        Terrain::Sampler::SurfaceHit* out) const {
-  return hitOne(k, d, footprint_angle, t_end, out);
+  if (!hitOne(k, d, footprint_angle, out)) return false;
+  // The march, up to t_end, would find this crossing, or none beyond t_end.
+  if (!(out->t < t_end)) *out = Terrain::Sampler::SurfaceHit();
+  return true;
 }
 
 int GroundRaster::hits(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
@@ -399,7 +399,7 @@ int GroundRaster::hitEach(const std::size_t* samples, const Eigen::Vector3d* dir
   for (int k = 0; k < count; ++k) {
     if (!(t_ends[k] > 0.0)) {
       out[k] = Terrain::Sampler::SurfaceHit();
-    } else if (hitOne(samples[k], dirs[k], footprint_angles[k], t_ends[k], &out[k])) {
+    } else if (hitOne(samples[k], dirs[k], footprint_angles[k], &out[k])) {
       // The march, up to t_end, would find this crossing, or none beyond t_end.
       if (!(out[k].t < t_ends[k])) out[k] = Terrain::Sampler::SurfaceHit();
     } else {
@@ -409,7 +409,7 @@ int GroundRaster::hitEach(const std::size_t* samples, const Eigen::Vector3d* dir
   return n_left;
 }
 
-inline bool GroundRaster::hitOne(std::size_t k, const Eigen::Vector3d& d, double footprint_angle, [[maybe_unused]] double t_end,
+inline bool GroundRaster::hitOne(std::size_t k, const Eigen::Vector3d& d, double footprint_angle,
                                  Terrain::Sampler::SurfaceHit* out) const {
   if (!hasCell(k)) return false;
   const std::int32_t id = cell_[k];

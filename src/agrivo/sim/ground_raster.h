@@ -100,9 +100,10 @@ class GroundRaster {
              const Eigen::Vector3f* rays, const float* pixel_angle, int ss, double max_range);
 
   /// The first crossing of sub-sample k's ray (from o_w, direction d_w = R_ws rays[k] in
-  /// double; up to t_end) with the height field, where the raster found its cell and the
-  /// ray's footprint angle (as firstHits takes it) asks for the cell's level all along the
-  /// ray; false: march the ray.
+  /// double) with the height field, where the raster found its cell and the ray's footprint
+  /// angle (as firstHits takes it) asks for the cell's level where the ray enters the relief's
+  /// range and at the crossing; a crossing at or beyond t_end is none (out->t = -1), as the
+  /// march's up to t_end; false: march the ray.
   bool hit(std::size_t k, const Eigen::Vector3d& d_w, double footprint_angle, double t_end,
            Terrain::Sampler::SurfaceHit* out) const;
 
@@ -175,7 +176,7 @@ class GroundRaster {
                          const double* col1, const double* col2, double fx, double fy, double cx, double cy,
                          int ss, float* h_out, float* u_out, float* v_out, float* w_out);
   [[gnu::always_inline]] inline bool hitOne(std::size_t k, const Eigen::Vector3d& d_w, double footprint_angle,
-                                            double t_end, Terrain::Sampler::SurfaceHit* out) const;
+                                            Terrain::Sampler::SurfaceHit* out) const;
 
   GroundRasterOptions options_;
   std::vector<Grid> grids_;
