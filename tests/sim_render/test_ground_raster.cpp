@@ -192,6 +192,13 @@ TEST(GroundRaster, PacketHitsAreTheOneByOneHits) {
     GroundRasterOptions each_options, packet_options;
     each_options.packets = false;
     packet_options.widest_lanes = widest;
+    // Every level of the tilted view drawn: at this resolution the finest holds 9 vertices a
+    // sub-sample and sugar beet's fourth overlaps 25 times over, just past the limits the
+    // renderer draws under (the hits are compared where there are cells).
+    for (GroundRasterOptions* o : {&each_options, &packet_options}) {
+      o->max_vertices_per_sample = 16.0;
+      o->max_box_samples_per_sample = 48.0;
+    }
     constexpr int ss = 2;
     const Rays rays = raysOf(cam, ss);
     const Eigen::Matrix3d R = T_ws.rotation();

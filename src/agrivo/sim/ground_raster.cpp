@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <iterator>
 #include <limits>
 
 #include "agrivo/sim/bilinear_root.h"
@@ -29,7 +31,7 @@ struct Box {
 
 void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eigen::Matrix3d& R_ws,
                          const Eigen::Vector3d& o_w, const Eigen::Vector3f* rays, const float* pixel_angle, int ss,
-                         double max_range) {
+                         double max_range, double footprint_scale) {
   const int W = camera.width, H = camera.height, nss = ss * ss;
   const std::size_t count = static_cast<std::size_t>(W) * H * nss;
   grids_.clear();
@@ -38,13 +40,17 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   max_h_ = terrain.maxHeight();
   inv_texel0_ = 1.0 / terrain.finestTexel();
   min_h_ = terrain.minHeight();
+  level_h_ = terrain.levelHeight();
   if (terrain.isFlat()) return;
+  // Each ray crosses the relief at one level (Terrain::oneLevelPerRay), so each sub-sample
+  // takes the cells of its own ray's level only; from lower down, where the march's level
+  // goes coarser along a ray, every ray is marched.
+  if (!terrain.oneLevelPerRay(o_w.z())) return;
   const int levels = terrain.options().levels;  // (at most 24: a grid index fits level_'s bytes)
 
   // 1. What each level's rays can see: the points where they enter and leave the height
-  // range, for the rays whose footprint asks for one level all along that range. From every
-  // kSparse-th sub-sample along each image axis and those on the image's edges: a grid too
-  // small leaves a ray near its edge without a cell, and the ray is marched.
+  // range. From every kSparse-th sub-sample along each image axis and those on the image's
+  // edges: a grid too small leaves a ray near its edge without a cell, and the ray is marched.
   constexpr int kSparse = 4;
   Terrain::Sampler sampler(terrain);
   std::vector<Box> boxes(static_cast<std::size_t>(levels));
@@ -60,20 +66,17 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
       const Eigen::Vector3d d = R_ws * r.cast<double>();
       if (!(d.z() < -1e-12)) continue;
       const double fa = static_cast<double>(pixel_angle[k / static_cast<std::size_t>(nss)]) /
-                        std::sqrt(std::max(-d.z(), 1e-3));
+                        std::sqrt(std::max(-d.z(), 1e-3)) * footprint_scale;
       const double inv_dz = 1.0 / d.z();
       const double t_top = std::max(0.0, (max_h_ - oz) * inv_dz);
       const double t_bot = std::min(max_range, (min_h_ - oz) * inv_dz);
       if (!(t_top < t_bot)) continue;
-      const int l = static_cast<int>(sampler.levelFor(t_top * fa));
-      // The level at the ray's top serves it until its footprint asks for a coarser one (hit()).
-      double t_end_l = t_bot;
-      if (l != static_cast<int>(sampler.levelFor(t_bot * fa)))
-        t_end_l = std::min(t_bot, std::ldexp(terrain.finestTexel(), l + 1) / fa);
+      // The ray's level (the march's: its footprint at the relief's middle height).
+      const int l = static_cast<int>(sampler.levelFor((level_h_ - oz) * inv_dz * fa));
       Box& b = boxes[static_cast<std::size_t>(l)];
       b.samples += kSparse * kSparse;
       b.add(o_w.x() + t_top * d.x(), o_w.y() + t_top * d.y());
-      b.add(o_w.x() + t_end_l * d.x(), o_w.y() + t_end_l * d.y());
+      b.add(o_w.x() + t_bot * d.x(), o_w.y() + t_bot * d.y());
     }
 
   // 2. Each level's vertex grid: heights from the tiles, projected.
@@ -95,10 +98,10 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     g.j0 = static_cast<std::int64_t>(std::floor(b.ymin * g.inv_texel - 0.5)) - kMargin;
     const auto i1 = static_cast<std::int64_t>(std::floor(b.xmax * g.inv_texel - 0.5)) + kMargin + 1;
     const auto j1 = static_cast<std::int64_t>(std::floor(b.ymax * g.inv_texel - 0.5)) + kMargin + 1;
+    // (Whether it holds too many vertices for its sub-samples is decided from those in view,
+    // below.)
     const double vertices = static_cast<double>(i1 - g.i0 + 1) * static_cast<double>(j1 - g.j0 + 1);
-    if (!(vertices <= options_.max_vertices_per_sample * static_cast<double>(b.samples)) ||
-        static_cast<double>(total) + vertices > 1e9 || i1 - g.i0 + 1 > kMaxSide || j1 - g.j0 + 1 > kMaxSide)
-      continue;
+    if (static_cast<double>(total) + vertices > 1e9 || i1 - g.i0 + 1 > kMaxSide || j1 - g.j0 + 1 > kMaxSide) continue;
     g.r_lo = l == 0 ? -kInf : std::ldexp(1.0, l);
     g.r_hi = l + 1 >= terrain.options().levels ? kInf : std::ldexp(1.0, l + 1);
     g.gx = o_w.x() * g.inv_texel - 0.5 - static_cast<double>(g.i0);
@@ -111,8 +114,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     grids_.push_back(g);
   }
   if (grids_.empty()) return;
-  // (cell_ and level_ are read only where depth_ says a cell was drawn: they need no clearing,
-  // and level_ is not written where there is one grid.)
+  // (cell_ is read only where depth_ says a cell was drawn: it needs no clearing.)
   cell_.resize(count);
   heights_.resize(total);
   pu_.resize(total);
@@ -143,6 +145,19 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
         }
     const double margin = 0.05 * (W + H);
     return hi_u >= -margin && lo_u <= W + margin && hi_v >= -margin && lo_v <= H + margin;
+  };
+  // The vertices of a grid's tiles whose box (the tile's square, from the terrain's lowest
+  // point to its highest) may be seen: a bounding box of the ground a level is asked for holds
+  // many others under a tilted camera, more where it looks along neither axis.
+  auto verticesInView = [&](const Grid& g) {
+    double sum = 0.0;
+    for (std::int64_t ti = g.i0 >> shift; ti <= (g.i0 + g.ni - 1) >> shift; ++ti)
+      for (std::int64_t tj = g.j0 >> shift; tj <= (g.j0 + g.nj - 1) >> shift; ++tj) {
+        const std::int64_t ia = std::max(g.i0, ti << shift), ib = std::min(g.i0 + g.ni, (ti + 1) << shift);
+        const std::int64_t ja = std::max(g.j0, tj << shift), jb = std::min(g.j0 + g.nj, (tj + 1) << shift);
+        if (boxInView(ia, ib, ja, jb, g.texel, min_h_, max_h_)) sum += static_cast<double>((ib - ia) * (jb - ja));
+      }
+    return sum;
   };
   // A grid's vertex rows: those boxSamples reads (pass 0), or the others (pass 1).
   auto project = [&](const Grid& g, int pass) {
@@ -218,21 +233,23 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   // coarse): their levels average the same spikes (blades of grass) into a smooth surface,
   // which the march crosses in a few steps, so drawing them does not pay either. The grids
   // drawn are those before the first left.
+  // A grid with more vertices in view than options.max_vertices_per_sample for each
+  // sub-sample asking for it is left to the march too, but not the grids after it.
   std::size_t kept = 0;
-  for (; kept < grids_.size(); ++kept) {
-    const Grid& g = grids_[kept];
+  for (const Grid& g : grids_) {
+    if (!(verticesInView(g) <= options_.max_vertices_per_sample * g.samples)) continue;
     project(g, 0);
     if (boxSamples(g, W2, H2) > options_.max_box_samples_per_sample * g.samples) break;
     project(g, 1);
+    grids_[kept++] = g;
   }
   grids_.resize(kept);
   if (grids_.empty()) return;  // (depth_ is empty: no sub-sample has a cell)
-  if (grids_.size() > 1) level_.resize(count);
+  setSampleGrids(terrain, R_ws, rays, pixel_angle, nss, count, footprint_scale);
 
   // 3. The cells, two triangles each, into the sub-samples of their level (nearest wins). A
   // depth of 0 is no cell (1 / depth is positive in front of the camera).
   depth_.assign(count, 0.f);
-  const bool one_grid = grids_.size() == 1;
   std::vector<std::size_t> col_index(static_cast<std::size_t>(W2)), row_index(static_cast<std::size_t>(H2));
   for (int x = 0; x < W2; ++x)
     col_index[static_cast<std::size_t>(x)] = static_cast<std::size_t>((x / ss) * nss + x % ss);
@@ -312,7 +329,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     // Row by row, in order (the nearest cell wins; of two as near, the first drawn): eight
     // cells' set-ups at a time where the CPU can (setUpCells), the rest one by one.
     const bool eight = options_.packets && Terrain::Sampler::packetMarchAvailable();
-    std::uint8_t* levels_drawn = one_grid ? nullptr : level_.data();
+    const std::uint8_t* levels_drawn = level_.data();
     CellSetup cs[8];
     for (int ai = 0; ai + 1 < g.ni; ++ai)
       for (int aj = 0; aj + 1 < g.nj;) {
@@ -332,6 +349,37 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
           drawCell(cs[0], row_index.data(), col_index.data(), depth_.data(), cell_.data(), levels_drawn, slot);
         ++aj;
       }
+  }
+}
+
+void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d& R_ws, const Eigen::Vector3f* rays,
+                                  const float* pixel_angle, int nss, std::size_t count, double footprint_scale) {
+  std::uint8_t grid_of_level[256];
+  std::fill(std::begin(grid_of_level), std::end(grid_of_level), kNoGrid);
+  for (std::size_t gi = 0; gi < grids_.size(); ++gi) grid_of_level[grids_[gi].level] = static_cast<std::uint8_t>(gi);
+  level_.resize(count);
+  // The level is levelFor(t fa) = floor(log2 r), r = t fa / texel0, 0 where r <= 1 and at most
+  // the coarsest: with t = (o.z - level_h) / -d.z (the relief's middle) and fa = angle /
+  // sqrt(max(-d.z, 1e-3)), r^2 = c^2 angle^2 / (d.z^2 max(-d.z, 1e-3)), c = (o.z - level_h)
+  // scale / texel0, and
+  // floor(log2 r) = floor(floor(log2 r^2) / 2): half the exponent of r^2. In floats (a
+  // sub-sample within their rounding of a level's edge may take the next level's grid: hit()
+  // checks the ray's level in doubles and leaves such a ray to the march).
+  const float c = static_cast<float>((o_.z() - level_h_) * footprint_scale * inv_texel0_);
+  const auto r20 = static_cast<float>(R_ws(2, 0)), r21 = static_cast<float>(R_ws(2, 1)),
+             r22 = static_cast<float>(R_ws(2, 2));
+  const int last = terrain.options().levels - 1;
+  const float* r = rays[0].data();
+  for (std::size_t k = 0; k < count; ++k) {
+    const float ca = c * pixel_angle[k / static_cast<std::size_t>(nss)];
+    const float down = -(r20 * r[3 * k] + r21 * r[3 * k + 1] + r22 * r[3 * k + 2]);
+    const float q = ca * ca / (down * down * std::max(down, 1e-3f));
+    std::uint32_t bits;
+    std::memcpy(&bits, &q, sizeof bits);
+    const int e = static_cast<int>(bits >> 23) - 127;  // (q >= 0; q = inf: 128)
+    const int l = std::clamp(e >> 1, 0, last);
+    // (A ray that does not descend, or outside the lens model (NaN), has none.)
+    level_[k] = down > 1e-12f ? grid_of_level[l] : kNoGrid;
   }
 }
 
@@ -413,20 +461,19 @@ inline bool GroundRaster::hitOne(std::size_t k, const Eigen::Vector3d& d, double
                                  Terrain::Sampler::SurfaceHit* out) const {
   if (!hasCell(k)) return false;
   const std::int32_t id = cell_[k];
-  const Grid& g = grids_[grids_.size() == 1 ? 0 : level_[k]];
+  const Grid& g = grids_[level_[k]];
   std::int64_t ai = id >> 16, aj = id & 0xFFFF;
   const double oz = o_.z(), dz = d.z();
   const double inv_dz = 1.0 / dz;
   const double t_top = std::max(0.0, (max_h_ - oz) * inv_dz);
   const double t_bot = (min_h_ - oz) * inv_dz;
   // The march crosses this ray's relief at the level its footprint asks for where the ray
-  // enters the relief's range, and stays at that level at least until the footprint asks for
-  // a coarser one (Sampler::levelFor(f) is L exactly where f / finestTexel() lies in
-  // [2^L, 2^(L+1)), the finest level below, the coarsest above, as g.r_lo, g.r_hi hold). So
-  // the grid's level must be the one at the ray's top, and its crossing (below) must lie
-  // before the footprint leaves the level.
-  const double r_top = t_top * footprint_angle * inv_texel0_;
-  if (!(r_top >= g.r_lo) || !(r_top < g.r_hi)) return false;
+  // crosses its middle height, all through it (Terrain::oneLevelPerRay; Sampler::levelFor(f)
+  // is L exactly where f / finestTexel() lies in [2^L, 2^(L+1)), the finest level below, the
+  // coarsest above, as g.r_lo, g.r_hi hold). The sub-sample took the cells of that level's
+  // grid, as build() found it in floats: checked here in doubles.
+  const double r_level = (level_h_ - oz) * inv_dz * footprint_angle * inv_texel0_;
+  if (!(r_level >= g.r_lo) || !(r_level < g.r_hi)) return false;
   const double du = d.x() * g.inv_texel, dw = d.y() * g.inv_texel;
   // The ray in the grid's coordinates (vertex (i0, j0) at 0): g(t) = (gx + t du, gy + t dw).
   const double gx = g.gx, gy = g.gy;
@@ -494,8 +541,6 @@ inline bool GroundRaster::hitOne(std::size_t k, const Eigen::Vector3d& d, double
   }
   // Entering a cell below its surface: the ray crossed it before (the raster's rounding).
   if (tau == 0.0 && t_in > t_top) return false;
-  // Where the footprint asks for a coarser level, the march may look at another surface.
-  if (!((t_in + tau) * footprint_angle * inv_texel0_ < g.r_hi * kLevelMargin)) return false;
   out->t = t_in + tau;
   out->dzdx = (e10 + kk * (wa + tau * dw)) * g.inv_texel;
   out->dzdy = (e01 + kk * (ua + tau * du)) * g.inv_texel;

@@ -83,9 +83,6 @@ class GroundRaster {
  public:
   /// Cells hit() walks forward from the one the raster found, at most.
   static constexpr int kForward = 16;
-  /// A crossing is the raster's only where the footprint is below this fraction of the next
-  /// coarser level's (the march's own test of where it goes coarser rounds differently).
-  static constexpr double kLevelMargin = 1.0 - 1e-6;
 
   explicit GroundRaster(GroundRasterOptions options = {}) : options_(options) {}
   /// For the next build() (the Renderer keeps one raster per thread and passes its options).
@@ -97,7 +94,8 @@ class GroundRaster {
   /// from o_w with R_ws (world from camera); pixel_angle[v * width + u] is the angle of one
   /// sub-sample; max_range bounds the rays. A flat terrain has no cells: every ray is marched.
   void build(const Terrain& terrain, const Camera& camera, const Eigen::Matrix3d& R_ws, const Eigen::Vector3d& o_w,
-             const Eigen::Vector3f* rays, const float* pixel_angle, int ss, double max_range);
+             const Eigen::Vector3f* rays, const float* pixel_angle, int ss, double max_range,
+             double footprint_scale = 1.0);
 
   /// The first crossing of sub-sample k's ray (from o_w, direction d_w = R_ws rays[k] in
   /// double) with the height field, where the raster found its cell and the ray's footprint
@@ -137,6 +135,11 @@ class GroundRaster {
     double r_lo = 0.0, r_hi = 0.0;  // footprints / finest texel asking for this level: [r_lo, r_hi)
     double samples = 0.0;           // sub-samples asking for it (step 1's estimate)
   };
+  /// level_'s value for a sub-sample whose ray's level is not drawn.
+  static constexpr std::uint8_t kNoGrid = 0xFF;
+  /// level_ for every sub-sample (build(), once grids_ are chosen).
+  void setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d& R_ws, const Eigen::Vector3f* rays,
+                      const float* pixel_angle, int nss, std::size_t count, double footprint_scale);
   /// Every kCostStride-th row of a grid's cells estimates what drawing them costs.
   static constexpr int kCostStride = 8;
   /// Sub-samples the boxes of grid g's cells hold in the image, estimated from the cells of
@@ -167,7 +170,7 @@ class GroundRaster {
   /// sub-samples (ground_raster_cells16.cpp): the same cells, depths and order as setUp and
   /// drawCell one by one.
   void drawCells16(const Grid& g, int ai, int aj, int W2, int H2, const std::size_t* row_index,
-                   const std::size_t* col_index, std::uint8_t* levels, std::uint8_t slot);
+                   const std::size_t* col_index, const std::uint8_t* levels, std::uint8_t slot);
   /// build()'s projection of `count` vertices of one grid column with a pinhole camera, eight
   /// at a time: vertex j (texel index j0 + j along y) of height heights[j]; p_i, col1, col2 the
   /// column's camera-frame terms (build()); the same values as build() one by one into h_out,
@@ -186,10 +189,10 @@ class GroundRaster {
                                       // (none; empty: no grid drawn)
   std::vector<std::int32_t> cell_;    // per sub-sample with a cell: its cell (i << 16) | j in
                                       // its level's grid
-  std::vector<std::uint8_t> level_;   // per sub-sample with a cell: its grid in grids_ (where
-                                      // there are several)
+  std::vector<std::uint8_t> level_;   // per sub-sample: the grid in grids_ of its ray's level
+                                      // (kNoGrid: none drawn), whose cells alone it takes
   Eigen::Vector3d o_ = Eigen::Vector3d::Zero();
-  double max_h_ = 0.0, min_h_ = 0.0, inv_texel0_ = 1.0;
+  double max_h_ = 0.0, min_h_ = 0.0, level_h_ = 0.0, inv_texel0_ = 1.0;
 };
 
 }  // namespace agrivo::sim

@@ -79,7 +79,7 @@ namespace agrivo::sim {
 bool GroundRaster::sixteenLanesAvailable() { return Terrain::Sampler::eightLanesAvailable(); }
 
 void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, const std::size_t* row_index,
-                               const std::size_t* col_index, std::uint8_t* levels, std::uint8_t slot) {
+                               const std::size_t* col_index, const std::uint8_t* levels, std::uint8_t slot) {
   const auto nj = static_cast<std::size_t>(g.nj);
   const std::size_t q00 = g.base + static_cast<std::size_t>(ai) * nj + static_cast<std::size_t>(aj);
   // The diagonal of each cell, as setUpCells tests it (in doubles).
@@ -148,10 +148,9 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, co
       const float w = w_at[p][l];
       // (Without a branch: whether a cell is in front is not predictable.)
       const float old = depth[k];
-      const bool front = w > old;
+      const bool front = (w > old) & (levels[k] == slot);
       depth[k] = front ? w : old;
       cell[k] = front ? id : cell[k];
-      if (levels) levels[k] = front ? slot : levels[k];
     }
   }
 }

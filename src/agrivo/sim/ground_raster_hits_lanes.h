@@ -24,7 +24,6 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
   const D zero = V::splat(0.0), one = V::splat(1.0), inf = V::splat(kInf), minus_inf = V::splat(-kInf);
   const double oz = o_.z();
   const float* heights = heights_.data();
-  const bool one_grid = grids_.size() == 1;
   int n_left = 0;
   for (int base = 0; base < count; base += kChunk) {
     const int m = count - base < kChunk ? count - base : kChunk;
@@ -53,9 +52,9 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
       const std::size_t s0 = samples[k0];
       bool run = lanes == L && cand[c + L - 1] == cand[c] + L - 1;
       for (int l = 1; run && l < L; ++l) run = samples[k0 + l] == s0 + static_cast<std::size_t>(l);
-      // (With several grids, a run whose cells all lie in one grid.)
-      const std::uint8_t slot = one_grid || !run ? 0 : level_[s0];
-      for (int l = 1; run && !one_grid && l < L; ++l) run = level_[s0 + static_cast<std::size_t>(l)] == slot;
+      // (A run whose cells all lie in one grid.)
+      const std::uint8_t slot = !run ? 0 : level_[s0];
+      for (int l = 1; run && l < L; ++l) run = level_[s0 + static_cast<std::size_t>(l)] == slot;
       if (run) {
         loadDirs(dirs + k0, &dx, &dy, &dz);
         std::memcpy(&fa, footprint_angles + k0, sizeof fa);
@@ -78,7 +77,7 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
           const int k = base + cand[c + (l < lanes ? l : 0)];
           const std::size_t smp = samples[k];
           const std::int32_t id = cell_[smp];
-          const Grid& g = grids_[one_grid ? 0 : level_[smp]];
+          const Grid& g = grids_[level_[smp]];
           dx[l] = dirs[k].x();
           dy[l] = dirs[k].y();
           dz[l] = dirs[k].z();
@@ -103,8 +102,8 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
       const D t_top_raw = (V::splat(max_h_) - oz) * inv_dz;
       const D t_top = zero < t_top_raw ? t_top_raw : zero;
       const D t_bot = (V::splat(min_h_) - oz) * inv_dz;
-      const D r_top = t_top * fa * inv_texel0_;
-      live &= (r_top >= r_lo) & (r_top < r_hi);
+      const D r_level = (V::splat(level_h_) - oz) * inv_dz * fa * inv_texel0_;
+      live &= (r_level >= r_lo) & (r_level < r_hi);
       const D du = dx * inv_texel, dw = dy * inv_texel;
       const I pos_x = du > zero, pos_y = dw > zero;
       const D sx = pos_x ? one : -one, sy = pos_y ? one : -one;
@@ -170,8 +169,6 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
       // Entering a cell below its surface: the ray crossed it before (the raster's rounding).
       found &= ~((tau == zero) & (t_in > t_top));
       const D t = t_in + tau;
-      // Before the march would go on at a coarser level (hitOne).
-      found &= t * fa * inv_texel0_ < r_hi * kLevelMargin;
       const D dzdx = (e10 + kk * (wa + tau * dw)) * inv_texel;
       const D dzdy = (e01 + kk * (ua + tau * du)) * inv_texel;
       // The march, up to t_end, would find this crossing, or none beyond t_end.

@@ -74,7 +74,7 @@ inline void widenSpan(float a, float b, float sa, float sb, float* lo, float* hi
 /// 1 / depth. (The weights' tolerance, kRasterEdge, is far above their rounding, so a
 /// sub-sample inside a triangle is taken either way.)
 inline void drawCellSpans(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index,
-                          float* depth, std::int32_t* cell, std::uint8_t* level, std::uint8_t slot) {
+                          float* depth, std::int32_t* cell, const std::uint8_t* level, std::uint8_t slot) {
   // Lines along u (x, or y for a tall box), stepped along v: the weights' steps along each.
   const bool by_rows = c.x1 - c.x0 >= c.y1 - c.y0;
   const int u1 = by_rows ? c.x1 - c.x0 : c.y1 - c.y0, v1 = by_rows ? c.y1 - c.y0 : c.x1 - c.x0;
@@ -100,10 +100,9 @@ inline void drawCellSpans(const CellSetup& c, const std::size_t* row_index, cons
       float w;
       if (!insideCell(c, l1a, l1b, l2a, l2d, &w)) continue;
       const std::size_t k = by_rows ? row_index[c.y0 + v] + col_index[c.x0 + u] : row_index[c.y0 + u] + col_index[c.x0 + v];
-      if (!(w > depth[k])) continue;
+      if (!(w > depth[k]) || level[k] != slot) continue;
       depth[k] = w;
       cell[k] = c.id;
-      if (level) level[k] = slot;
     }
   }
 }
@@ -113,7 +112,7 @@ inline void drawCellSpans(const CellSetup& c, const std::size_t* row_index, cons
 /// slot). row_index[y] + col_index[x] is sub-sample (x, y)'s index k. A box wider or taller
 /// than kSpanWidth goes to drawCellSpans.
 inline void drawCell(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index,
-                     float* depth, std::int32_t* cell, std::uint8_t* level, std::uint8_t slot) {
+                     float* depth, std::int32_t* cell, const std::uint8_t* level, std::uint8_t slot) {
   if (c.x1 - c.x0 >= kSpanWidth || c.y1 - c.y0 >= kSpanWidth) {
     drawCellSpans(c, row_index, col_index, depth, cell, level, slot);
     return;
@@ -126,10 +125,9 @@ inline void drawCell(const CellSetup& c, const std::size_t* row_index, const std
       float w;
       if (!insideCell(c, l1a, l1b, l2a, l2d, &w)) continue;
       const std::size_t k = row + col_index[x];
-      if (!(w > depth[k])) continue;
+      if (!(w > depth[k]) || level[k] != slot) continue;
       depth[k] = w;
       cell[k] = c.id;
-      if (level) level[k] = slot;
     }
   }
 }

@@ -688,7 +688,8 @@ cv::Mat Renderer::renderRadiance(const SE3d& T_w_b, TimeNs t_ns) const {
     ground_raster.setOptions(options_.raster);
     const SE3d T_w_s = T_w_b * T_BS_;
     ground_raster.build(*scene_->ground, camera_, T_w_s.rotation(), T_w_s.translation(), rays_s_.data(),
-                        pixel_angle_.data(), options_.supersampling, scene_->max_range_m);
+                        pixel_angle_.data(), options_.supersampling, scene_->max_range_m,
+                        options_.relief_footprint_scale);
     if (ground_raster.drawn()) raster = &ground_raster;
   }
   if (threads <= 1) {

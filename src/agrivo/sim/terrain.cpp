@@ -193,6 +193,7 @@ struct MarchState {
   int guard;
   double dx, dy, inv_dx, inv_dy;  // direction (x, y) and 1 / each (0 if ~0); d.z is in dz
   double dz, inv_dz, t, t1, pixel_angle;
+  double t_level;     // where the footprint sets the level (< 0: at each block's entry)
   double t_level_up;  // from here on the footprint may ask for a coarser level
   // The ray in grid coordinates of `level`: g(t) = g0 + t * dg, cell (i, j) = [i, i+1) x [j, j+1).
   double gx0, gy0, du, dw, inv_du, inv_dw, nudge;
@@ -296,6 +297,9 @@ void Terrain::Sampler::marchEach(const Eigen::Vector3d& o, const Eigen::Vector3d
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const double oz = o.z();
   const double max_h = terrain_.max_h_, min_h = terrain_.min_h_;
+  // One level per ray, the footprint's where the ray crosses levelHeight (oneLevelPerRay).
+  const bool one_level = terrain_.oneLevelPerRay(oz);
+  const double level_h = terrain_.levelHeight();
   const int n = terrain_.options_.tile_texels;
   const int stride = n + 1;
   const int nb = n / kBlock;
@@ -342,6 +346,7 @@ void Terrain::Sampler::marchEach(const Eigen::Vector3d& o, const Eigen::Vector3d
       s.inv_dz = 1.0 / d.z();
       // Only between the heights of the terrain's highest and lowest points can it be met.
       s.t = std::max(t0, (max_h - oz) * s.inv_dz);
+      s.t_level = one_level ? (level_h - oz) * s.inv_dz : -1.0;
       s.t1 = std::min(t1, (min_h - oz) * s.inv_dz);
       s.pixel_angle = pixel_angles[base + r];
       active[n_active++] = r;
@@ -353,7 +358,7 @@ void Terrain::Sampler::marchEach(const Eigen::Vector3d& o, const Eigen::Vector3d
     auto locate = [&](MarchState& s) {
       for (; s.t < s.t1 && s.guard < (1 << 22); ++s.guard) {
         double t = s.t;
-        const int l = static_cast<int>(levelFor(t * s.pixel_angle));  // >= 0: truncation is floor
+        const int l = static_cast<int>(levelFor((s.t_level < 0.0 ? t : s.t_level) * s.pixel_angle));  // >= 0: truncation is floor
         if (l != s.level) {
           s.level = l;
           const double inv = inv_texel_[static_cast<std::size_t>(l)];
@@ -373,7 +378,7 @@ void Terrain::Sampler::marchEach(const Eigen::Vector3d& o, const Eigen::Vector3d
           s.nudge = 1e-4 * std::min(s.step_x, s.step_y);
           // levelFor is exact at powers of two: the next level starts at a footprint of its
           // texel (looked at again from there).
-          s.t_level_up = l + 1 < terrain_.options_.levels && s.pixel_angle > 0.0
+          s.t_level_up = s.t_level < 0.0 && l + 1 < terrain_.options_.levels && s.pixel_angle > 0.0
                              ? texel_[static_cast<std::size_t>(l + 1)] / s.pixel_angle
                              : kInf;
         }

@@ -74,6 +74,15 @@ class Terrain {
   bool isFlat() const { return flat_; }
   /// Height of that plane: the nominal ground level 0 clamped into [minHeight, maxHeight].
   double flatHeight() const { return flat_h_; }
+  /// Whether rays from height oz cross the relief at one level each (Sampler::firstHits): oz
+  /// lies at least the relief's depth above its top (oz - maxHeight >= maxHeight -
+  /// minHeight), so the footprint t * angle grows at most twofold, by r = (oz - minHeight) /
+  /// (oz - maxHeight), from where a descending ray enters the relief's range to where it
+  /// leaves it, whatever its direction. Seed 000's and seed 001's rigs, at 0.9 m and 0.453 m
+  /// over relief of at most about 0.1 m, are such cameras; a point on the ground is not.
+  bool oneLevelPerRay(double oz) const { return oz - max_h_ >= max_h_ - min_h_; }
+  /// The height where such a ray's footprint sets its level: the relief's middle.
+  double levelHeight() const { return 0.5 * (min_h_ + max_h_); }
 
   /// Marks the start of a new frame; evicts tiles unused for a while when the cache is full.
   /// Call between frames, not while another thread renders.
@@ -137,8 +146,14 @@ class Terrain {
     /// First crossing of the ray o + t d (d.z < 0) with the height field for t in [t0, t1)
     /// (a range the march narrows itself to where the ray is between minHeight and maxHeight).
     /// The ray is walked through the tiles and, block to block (a 2D DDA), through the blocks
-    /// of kBlock x kBlock cells of the level matching the footprint t * pixel_angle at each
-    /// block's entry; a tile or block whose maximum the ray passes above is skipped whole.
+    /// of kBlock x kBlock cells of the level matching its footprint t * pixel_angle: from
+    /// o, where Terrain::oneLevelPerRay(o.z()), the footprint where the ray crosses the
+    /// relief's middle height (t = (levelHeight() - o.z) / d.z, whatever t0), all along the
+    /// ray; otherwise the footprint at each block's entry, the level going coarser along the
+    /// ray. The level's texel is then between half the footprint and the footprint where it
+    /// is chosen, and within the relief between (1 + r) / 4r and (1 + r) / 2 of the footprint
+    /// (r: oneLevelPerRay's ratio, at most 2; 1.11 for seed 000's rig over sugar beet). A tile or block whose maximum the ray
+    /// passes above is skipped whole.
     /// Inside a block every bilinear cell the ray crosses is looked at, and the crossing with
     /// its surface, a quadratic in t, is solved exactly. A flat terrain is its plane.
     SurfaceHit firstHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t0, double t1,

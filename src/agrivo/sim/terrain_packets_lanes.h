@@ -56,6 +56,8 @@ int Terrain::Sampler::marchLanes(const Eigen::Vector3d& o, const Eigen::Vector3d
   using J = typename V::J;
   const double oz = o.z();
   const double max_h = terrain_.max_h_, min_h = terrain_.min_h_;
+  const bool one_level = terrain_.oneLevelPerRay(oz);  // (as the march's t_level)
+  const double level_h = terrain_.levelHeight();
   const int n = terrain_.options_.tile_texels;
   const std::int64_t stride = n + 1;
   const int levels = terrain_.options_.levels;
@@ -194,8 +196,10 @@ int Terrain::Sampler::marchLanes(const Eigen::Vector3d& o, const Eigen::Vector3d
     I live = descends & (ts < te);
     if (!V::any(live)) continue;
     // One level and one tile for the packet where its rays start (the first live lane's); a
-    // ray that starts elsewhere goes on by itself. The level: levelFor(ts * pa) lane by lane.
-    const D lf = levelsFor(ts * pa * inv_texel_[0], max_level_);
+    // ray that starts elsewhere goes on by itself. The level: levelFor(ts * pa) lane by lane
+    // (at the march's t_level with one level per ray).
+    const D t_level = one_level ? (V::splat(level_h) - oz) * inv_dz : ts;
+    const D lf = levelsFor(t_level * pa * inv_texel_[0], max_level_);
     const int first = __builtin_ctz(static_cast<unsigned>(V::movemask(live)));
     const D lv = V::floor(lf);
     const int level = static_cast<int>(lv[first]);
@@ -227,7 +231,7 @@ int Terrain::Sampler::marchLanes(const Eigen::Vector3d& o, const Eigen::Vector3d
     const D nudge = V::splat(1e-4) * vmin(step_x, step_y);
     // From here on the footprint may ask for a coarser level (as the march's t_level_up).
     const D t_level_up =
-        level + 1 < levels ? (pa > zero ? V::splat(texel_[static_cast<std::size_t>(level + 1)]) / pa : inf) : inf;
+        !one_level && level + 1 < levels ? (pa > zero ? V::splat(texel_[static_cast<std::size_t>(level + 1)]) / pa : inf) : inf;
     // Down to the tile's maximum, where the ray passes above it (as the march's locate; one
     // that leaves the tile first goes on in the march from the next tile).
     const double tile_max = static_cast<double>(tile.max_height);
