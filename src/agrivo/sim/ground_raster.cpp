@@ -245,7 +245,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   }
   grids_.resize(kept);
   if (grids_.empty()) return;  // (depth_ is empty: no sub-sample has a cell)
-  setSampleGrids(terrain, R_ws, rays, pixel_angle, nss, count, footprint_scale);
+  setSampleGrids(terrain, R_ws, rays, pixel_angle, W, ss, count, footprint_scale);
 
   // 3. The cells, two triangles each, into the sub-samples of their level (nearest wins). A
   // depth of 0 is no cell (1 / depth is positive in front of the camera).
@@ -277,8 +277,9 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
       const float lo_x = std::min(std::min(ax, bx), std::min(cx, dx)), hi_x = std::max(std::max(ax, bx), std::max(cx, dx));
       const float lo_y = std::min(std::min(ay, by), std::min(cy, dy)), hi_y = std::max(std::max(ay, by), std::max(cy, dy));
       // (Also false for a corner that did not project: NaN.)
-      if (!(hi_x >= 0.f && lo_x <= static_cast<float>(W2 - 1) && hi_y >= 0.f && lo_y <= static_cast<float>(H2 - 1)))
-        return false;
+      // (Only the rows of this level's sub-samples.)
+      const auto first_y = static_cast<float>(g.y_first), last_y = static_cast<float>(std::min(H2, g.y_end) - 1);
+      if (!(hi_x >= 0.f && lo_x <= static_cast<float>(W2 - 1) && hi_y >= first_y && lo_y <= last_y)) return false;
       const float area1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
       const float area2 = (cx - ax) * (dy - ay) - (cy - ay) * (dx - ax);
       const bool ok1 = std::fabs(area1) > 1e-12f, ok2 = std::fabs(area2) > 1e-12f;
@@ -291,11 +292,11 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
       // (Clamped to the image before the conversions, which then truncate non-negative
       // values: the floor, and the ceiling by one comparison; std::floor and std::ceil are
       // calls without SSE4.1.)
-      const float lx = std::max(0.f, lo_x - pad_x), ly = std::max(0.f, lo_y - pad_y);
+      const float lx = std::max(0.f, lo_x - pad_x), ly = std::max(first_y, lo_y - pad_y);
       const int x0 = static_cast<int>(lx) + (static_cast<float>(static_cast<int>(lx)) < lx ? 1 : 0);
       const int y0 = static_cast<int>(ly) + (static_cast<float>(static_cast<int>(ly)) < ly ? 1 : 0);
       const int x1 = static_cast<int>(std::min(hi_x + pad_x, static_cast<float>(W2 - 1)));
-      const int y1 = static_cast<int>(std::min(hi_y + pad_y, static_cast<float>(H2 - 1)));
+      const int y1 = static_cast<int>(std::min(hi_y + pad_y, last_y));
       if (x0 > x1 || y0 > y1) return false;
       CellSetup& cs = *out;
       cs.x0 = x0;
@@ -353,11 +354,16 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
 }
 
 void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d& R_ws, const Eigen::Vector3f* rays,
-                                  const float* pixel_angle, int nss, std::size_t count, double footprint_scale) {
+                                  const float* pixel_angle, int W, int ss, std::size_t count,
+                                  double footprint_scale) {
+  const int nss = ss * ss;
   std::uint8_t grid_of_level[256];
   std::fill(std::begin(grid_of_level), std::end(grid_of_level), kNoGrid);
   for (std::size_t gi = 0; gi < grids_.size(); ++gi) grid_of_level[grids_[gi].level] = static_cast<std::uint8_t>(gi);
   level_.resize(count);
+  std::size_t first[256], final[256];  // per grid, its first and last sub-sample
+  std::fill(std::begin(first), std::end(first), count);
+  std::fill(std::begin(final), std::end(final), std::size_t{0});
   // The level is levelFor(t fa) = floor(log2 r), r = t fa / texel0, 0 where r <= 1 and at most
   // the coarsest: with t = (o.z - level_h) / -d.z (the relief's middle) and fa = angle /
   // sqrt(max(-d.z, 1e-3)), r^2 = c^2 angle^2 / (d.z^2 max(-d.z, 1e-3)), c = (o.z - level_h)
@@ -379,7 +385,17 @@ void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d&
     const int e = static_cast<int>(bits >> 23) - 127;  // (q >= 0; q = inf: 128)
     const int l = std::clamp(e >> 1, 0, last);
     // (A ray that does not descend, or outside the lens model (NaN), has none.)
-    level_[k] = down > 1e-12f ? grid_of_level[l] : kNoGrid;
+    const std::uint8_t gi = down > 1e-12f ? grid_of_level[l] : kNoGrid;
+    level_[k] = gi;
+    first[gi] = std::min(first[gi], k);
+    final[gi] = std::max(final[gi], k);
+  }
+  // Their rows: those of the pixel rows holding them (k = (v W + u) nss + ...).
+  const std::size_t row = static_cast<std::size_t>(W) * static_cast<std::size_t>(nss);
+  for (std::size_t gi = 0; gi < grids_.size(); ++gi) {
+    Grid& g = grids_[gi];
+    g.y_first = first[gi] < count ? static_cast<int>(first[gi] / row) * ss : 0;
+    g.y_end = first[gi] < count ? static_cast<int>(final[gi] / row + 1) * ss : 0;
   }
 }
 

@@ -134,12 +134,14 @@ class GroundRaster {
     double gx = 0.0, gy = 0.0;    // the camera centre in the grid's coordinates (vertex (i0, j0) at 0)
     double r_lo = 0.0, r_hi = 0.0;  // footprints / finest texel asking for this level: [r_lo, r_hi)
     double samples = 0.0;           // sub-samples asking for it (step 1's estimate)
+    int y_first = 0, y_end = 0;     // the sub-sample rows [y_first, y_end) holding those
+                                    // (setSampleGrids), outside which its cells are not drawn
   };
   /// level_'s value for a sub-sample whose ray's level is not drawn.
   static constexpr std::uint8_t kNoGrid = 0xFF;
-  /// level_ for every sub-sample (build(), once grids_ are chosen).
+  /// level_ for every sub-sample, and each grid's rows (build(), once grids_ are chosen).
   void setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d& R_ws, const Eigen::Vector3f* rays,
-                      const float* pixel_angle, int nss, std::size_t count, double footprint_scale);
+                      const float* pixel_angle, int W, int ss, std::size_t count, double footprint_scale);
   /// Every kCostStride-th row of a grid's cells estimates what drawing them costs.
   static constexpr int kCostStride = 8;
   /// Sub-samples the boxes of grid g's cells hold in the image, estimated from the cells of
@@ -160,7 +162,7 @@ class GroundRaster {
   int hitLanes(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
                const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;
   /// The set-ups of the eight cells (ai, aj .. aj + 7) of grid g, all inside it, for drawing
-  /// into a frame of W2 x H2 sub-samples (build(), step 3; ground_raster_packets.cpp, x86-64
+  /// into a frame of W2 x H2 sub-samples (its rows g.y_first .. g.y_end - 1) (build(), step 3; ground_raster_packets.cpp, x86-64
   /// with AVX2): bit l of the result says whether cell aj + l covers a sub-sample, and out[l] is
   /// then its set-up, the same as build()'s one by one.
   unsigned setUpCells(const Grid& g, int ai, int aj, int W2, int H2, CellSetup* out) const;

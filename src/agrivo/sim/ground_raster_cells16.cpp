@@ -99,7 +99,8 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, co
     along_ac = __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   }
   CellLanes<F16, J16> c;
-  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, H2, &c)) return;
+  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, g.y_first, H2 < g.y_end ? H2 : g.y_end, &c))
+    return;
   const J16 draw = c.draw, x0 = c.x0, x1 = c.x1, y0 = c.y0, y1 = c.y1;
   const F16 r1a = c.r1a, r1b = c.r1b, r2a = c.r2a, r2d = c.r2d, s1a = c.s1a, s1b = c.s1b, s2a = c.s2a,
             s2d = c.s2d, t1a = c.t1a, t1b = c.t1b, t2a = c.t2a, t2d = c.t2d, wa = c.wa, wb = c.wb, wc = c.wc,

@@ -71,7 +71,8 @@ unsigned GroundRaster::setUpCells(const Grid& g, int ai, int aj, int W2, int H2,
     }
   }
   CellLanes<F8, J8> c;
-  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, H2, &c)) return 0;
+  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, g.y_first, H2 < g.y_end ? H2 : g.y_end, &c))
+    return 0;
   const int drawn = laneBits(c.draw);
   for (int l = 0; l < 8; ++l)
     if (drawn >> l & 1) out[l] = cellOfLane(c, l, static_cast<std::int32_t>((ai << 16) | (aj + l)));

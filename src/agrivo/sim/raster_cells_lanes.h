@@ -32,10 +32,11 @@ inline F loadLanes(const float* p) {
 
 /// The cells whose corners (i, j) lie at pu[q00 + l], (i + 1, j) at q00 + nj + l, (i + 1, j + 1)
 /// and (i, j + 1) after them, each split along ac where along_ac (else along bd), set up for
-/// drawing into W2 x H2 sub-samples; false: none of them covers a sub-sample.
+/// drawing into sub-sample columns [0, W2) and rows [Y0, H2); false: none of them covers a
+/// sub-sample there.
 template <class F, class J>
 inline bool setUpCellLanes(const float* pu, const float* pv, const float* pw, std::size_t q00, std::size_t nj,
-                           J along_ac, int W2, int H2, CellLanes<F, J>* c) {
+                           J along_ac, int W2, int Y0, int H2, CellLanes<F, J>* c) {
   auto corners = [&](const float* v, F* p, F* q, F* r, F* s) {
     const F v00 = loadLanes<F>(v + q00), v10 = loadLanes<F>(v + q00 + nj);
     const F v11 = loadLanes<F>(v + q00 + nj + 1), v01 = loadLanes<F>(v + q00 + 1);
@@ -49,10 +50,10 @@ inline bool setUpCellLanes(const float* pu, const float* pv, const float* pw, st
   corners(pu, &ax, &bx, &cx, &dx);
   corners(pv, &ay, &by, &cy, &dy);
   const F zero = F{} + 0.f, one = F{} + 1.f, last_x = F{} + static_cast<float>(W2 - 1),
-          last_y = F{} + static_cast<float>(H2 - 1);
+          first_y = F{} + static_cast<float>(Y0), last_y = F{} + static_cast<float>(H2 - 1);
   const F lo_x = vmin(vmin(ax, bx), vmin(cx, dx)), hi_x = vmax(vmax(ax, bx), vmax(cx, dx));
   const F lo_y = vmin(vmin(ay, by), vmin(cy, dy)), hi_y = vmax(vmax(ay, by), vmax(cy, dy));
-  J draw = (hi_x >= zero) & (lo_x <= last_x) & (hi_y >= zero) & (lo_y <= last_y);
+  J draw = (hi_x >= zero) & (lo_x <= last_x) & (hi_y >= first_y) & (lo_y <= last_y);
   if (laneBits(draw) == 0) return false;
   const F area1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
   const F area2 = (cx - ax) * (dy - ay) - (cy - ay) * (dx - ax);
@@ -61,7 +62,7 @@ inline bool setUpCellLanes(const float* pu, const float* pv, const float* pw, st
   draw &= ok1 | ok2;
   const F pad_x = (F{} + 1e-3f) * (one + (hi_x - lo_x)), pad_y = (F{} + 1e-3f) * (one + (hi_y - lo_y));
   const F lx_raw = lo_x - pad_x, ly_raw = lo_y - pad_y;
-  const F lx = zero < lx_raw ? lx_raw : zero, ly = zero < ly_raw ? ly_raw : zero;
+  const F lx = zero < lx_raw ? lx_raw : zero, ly = first_y < ly_raw ? ly_raw : first_y;
   // (The lanes not drawn may hold NaN here: their conversions are not used.)
   const J lxi = __builtin_convertvector(lx, J), lyi = __builtin_convertvector(ly, J);
   c->x0 = lxi + (__builtin_convertvector(lxi, F) < lx ? 1 : 0);
