@@ -263,4 +263,79 @@ TEST(GroundRaster, FlatGroundAndUnknownSamplesAreLeftToTheMarch) {
   EXPECT_FALSE(raster.hit(rays.dirs.size() + 10, Eigen::Vector3d(0, 0, -1), 1e-3, 10.0, &h));
 }
 
+// From a camera above the relief by at least its depth (Terrain::oneLevelPerRay), a ray
+// crosses the height field at one level all through the relief: the one its footprint asks
+// for at the relief's middle height. The march's crossings, over rays whose footprint asks
+// for two levels within the relief (where the march used to go coarser along the ray), are
+// the first crossings of that level's bilinear surface (Sampler::height) found by stepping
+// along the ray by a fiftieth of a texel and bisecting; of the other level's, far fewer.
+TEST(GroundRaster, ARayFromAboveCrossesTheReliefAtOneLevel) {
+  auto scene = materialScene("sugar_beet");
+  const Terrain& terrain = *scene->ground;
+  const Camera cam = monoCamera().scaled(160, 120);
+  const SE3d T_ws = monoMount();
+  const Eigen::Vector3d o = T_ws.translation();
+  ASSERT_TRUE(terrain.oneLevelPerRay(o.z()));
+  const Rays rays = raysOf(cam, 2);
+  Terrain::Sampler sampler(terrain);
+  // The first crossing of level l's surface over [t0, t1] (-1: none).
+  auto crossing = [&](const Eigen::Vector3d& d, int l, double t0, double t1) {
+    const double texel = terrain.finestTexel() * std::ldexp(1.0, l);
+    const double dt = texel / 50.0 / std::max(std::hypot(d.x(), d.y()), 1e-9);
+    auto below = [&](double t) {
+      const Eigen::Vector3d p = o + t * d;
+      return p.z() <= static_cast<double>(sampler.height(p.x(), p.y(), l));
+    };
+    for (double t = t0; t < t1; t += dt) {
+      if (!below(std::min(t + dt, t1))) continue;
+      double lo = t, hi = std::min(t + dt, t1);
+      if (below(lo)) return lo;
+      for (int i = 0; i < 60; ++i) (below(0.5 * (lo + hi)) ? hi : lo) = 0.5 * (lo + hi);
+      return hi;
+    }
+    return -1.0;
+  };
+  long spanning = 0, at_its_level = 0, at_the_other = 0;
+  for (std::size_t k = 0; k < rays.dirs.size() && spanning < 400; k += 7) {
+    const Eigen::Vector3d d = T_ws.rotation() * rays.dirs[k].cast<double>();
+    if (!(d.z() < -0.05)) continue;
+    const double fa = static_cast<double>(rays.angle[k / 4]) / std::sqrt(-d.z());
+    const double t_top = (terrain.maxHeight() - o.z()) / d.z(), t_bot = (terrain.minHeight() - o.z()) / d.z();
+    const int top = static_cast<int>(sampler.levelFor(t_top * fa)), bottom = static_cast<int>(sampler.levelFor(t_bot * fa));
+    if (top == bottom) continue;
+    ++spanning;
+    const int l = static_cast<int>(sampler.levelFor((terrain.levelHeight() - o.z()) / d.z() * fa));
+    const double t = sampler.firstHit(o, d, 0.0, scene->max_range_m, fa).t;
+    if (std::fabs(crossing(d, l, t_top, t_bot) - t) < 1e-6) ++at_its_level;
+    if (std::fabs(crossing(d, l == top ? bottom : top, t_top, t_bot) - t) < 1e-6) ++at_the_other;
+  }
+  std::printf("%ld rays over two levels: %ld cross at their level, %ld where the other level is\n", spanning,
+              at_its_level, at_the_other);
+  ASSERT_GE(spanning, 100);
+  EXPECT_GE(at_its_level, spanning * 99 / 100);
+  EXPECT_LT(at_the_other, spanning / 2);
+}
+
+// From lower down (a camera among the plants, or a point on the ground), the march's level
+// goes coarser along a ray: the raster, which gives each sub-sample the cells of one level,
+// draws nothing, and every ray is marched. Raised by the relief's depth, it draws.
+TEST(GroundRaster, LeavesACameraWithinTwiceTheReliefsDepthToTheMarch) {
+  auto scene = materialScene("sugar_beet");
+  const Terrain& terrain = *scene->ground;
+  const Camera cam = monoCamera().scaled(160, 120);
+  const Rays rays = raysOf(cam, 2);
+  const double depth = terrain.maxHeight() - terrain.minHeight();
+  for (const double above : {0.5 * depth, 1.5 * depth}) {
+    const SE3d T_ws = cameraMountPose(0.2, 0.0, terrain.maxHeight() + above, deg2rad(20.0));
+    ASSERT_EQ(terrain.oneLevelPerRay(T_ws.translation().z()), above > depth);
+    GroundRasterOptions options;
+    options.max_vertices_per_sample = 16.0;
+    GroundRaster raster(options);
+    raster.build(terrain, cam, T_ws.rotation(), T_ws.translation(), rays.dirs.data(), rays.angle.data(), 2,
+                 scene->max_range_m);
+    EXPECT_EQ(raster.drawn(), above > depth) << above;
+    EXPECT_EQ(raster.covered() > 0, above > depth) << above;
+  }
+}
+
 }  // namespace agrivo::sim::test
