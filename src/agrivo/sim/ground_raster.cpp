@@ -357,45 +357,66 @@ void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d&
                                   const float* pixel_angle, int W, int ss, std::size_t count,
                                   double footprint_scale) {
   const int nss = ss * ss;
-  std::uint8_t grid_of_level[256];
-  std::fill(std::begin(grid_of_level), std::end(grid_of_level), kNoGrid);
-  for (std::size_t gi = 0; gi < grids_.size(); ++gi) grid_of_level[grids_[gi].level] = static_cast<std::uint8_t>(gi);
+  const int H = static_cast<int>(count / (static_cast<std::size_t>(W) * static_cast<std::size_t>(nss)));
+  SampleLevels in;
+  std::fill(std::begin(in.grid_of_level), std::end(in.grid_of_level), kNoGrid);
+  for (std::size_t gi = 0; gi < grids_.size(); ++gi) in.grid_of_level[grids_[gi].level] = static_cast<std::uint8_t>(gi);
   level_.resize(count);
-  std::size_t first[256], final[256];  // per grid, its first and last sub-sample
-  std::fill(std::begin(first), std::end(first), count);
-  std::fill(std::begin(final), std::end(final), std::size_t{0});
   // The level is levelFor(t fa) = floor(log2 r), r = t fa / texel0, 0 where r <= 1 and at most
   // the coarsest: with t = (o.z - level_h) / -d.z (the relief's middle) and fa = angle /
   // sqrt(max(-d.z, 1e-3)), r^2 = c^2 angle^2 / (d.z^2 max(-d.z, 1e-3)), c = (o.z - level_h)
-  // scale / texel0, and
-  // floor(log2 r) = floor(floor(log2 r^2) / 2): half the exponent of r^2. In floats (a
-  // sub-sample within their rounding of a level's edge may take the next level's grid: hit()
-  // checks the ray's level in doubles and leaves such a ray to the march).
-  const float c = static_cast<float>((o_.z() - level_h_) * footprint_scale * inv_texel0_);
-  const auto r20 = static_cast<float>(R_ws(2, 0)), r21 = static_cast<float>(R_ws(2, 1)),
-             r22 = static_cast<float>(R_ws(2, 2));
-  const int last = terrain.options().levels - 1;
+  // scale / texel0, and floor(log2 r) = floor(floor(log2 r^2) / 2): half the exponent of r^2.
+  // In floats (a sub-sample within their rounding of a level's edge may take the next level's
+  // grid: hit() checks the ray's level in doubles and leaves such a ray to the march).
+  in.c = static_cast<float>((o_.z() - level_h_) * footprint_scale * inv_texel0_);
+  in.r20 = static_cast<float>(R_ws(2, 0));
+  in.r21 = static_cast<float>(R_ws(2, 1));
+  in.r22 = static_cast<float>(R_ws(2, 2));
+  in.last = std::min(terrain.options().levels - 1, 31);  // (grid_of_level's size; levels are at most 24)
+  // Per pixel row, the lowest and highest level of its sub-samples that descend.
+  std::vector<int> row_lo(static_cast<std::size_t>(H)), row_hi(static_cast<std::size_t>(H));
   const float* r = rays[0].data();
-  for (std::size_t k = 0; k < count; ++k) {
-    const float ca = c * pixel_angle[k / static_cast<std::size_t>(nss)];
-    const float down = -(r20 * r[3 * k] + r21 * r[3 * k + 1] + r22 * r[3 * k + 2]);
-    const float q = ca * ca / (down * down * std::max(down, 1e-3f));
-    std::uint32_t bits;
-    std::memcpy(&bits, &q, sizeof bits);
-    const int e = static_cast<int>(bits >> 23) - 127;  // (q >= 0; q = inf: 128)
-    const int l = std::clamp(e >> 1, 0, last);
-    // (A ray that does not descend, or outside the lens model (NaN), has none.)
-    const std::uint8_t gi = down > 1e-12f ? grid_of_level[l] : kNoGrid;
-    level_[k] = gi;
-    first[gi] = std::min(first[gi], k);
-    final[gi] = std::max(final[gi], k);
+  const std::size_t per_row = static_cast<std::size_t>(W) * static_cast<std::size_t>(nss);
+  const bool sixteen = options_.packets && options_.widest_lanes == 16 && sixteenLanesAvailable() && nss == 4 &&
+                       per_row % 16 == 0;
+  for (int v = 0; v < H; ++v) {
+    const std::size_t k0 = static_cast<std::size_t>(v) * per_row;
+    int lo = 1 << 30, hi = -1;
+    if (sixteen) {
+      sampleLevels16(in, r + 3 * k0, pixel_angle + static_cast<std::size_t>(v) * W, per_row, level_.data() + k0, &lo,
+                     &hi);
+    } else {
+      for (std::size_t i = 0; i < per_row; ++i) {
+        const std::size_t k = k0 + i;
+        const float ca = in.c * pixel_angle[k / static_cast<std::size_t>(nss)];
+        const float down = -(in.r20 * r[3 * k] + in.r21 * r[3 * k + 1] + in.r22 * r[3 * k + 2]);
+        const float q = ca * ca / (down * down * std::max(down, 1e-3f));
+        std::uint32_t bits;
+        std::memcpy(&bits, &q, sizeof bits);
+        const int e = static_cast<int>(bits >> 23) - 127;  // (q >= 0; q = inf: 128)
+        const int l = std::clamp(e >> 1, 0, in.last);
+        // (A ray that does not descend, or outside the lens model (NaN), has none.)
+        const bool descends = down > 1e-12f;
+        level_[k] = descends ? in.grid_of_level[l] : kNoGrid;
+        if (descends) {
+          lo = std::min(lo, l);
+          hi = std::max(hi, l);
+        }
+      }
+    }
+    row_lo[static_cast<std::size_t>(v)] = lo;
+    row_hi[static_cast<std::size_t>(v)] = hi;
   }
-  // Their rows: those of the pixel rows holding them (k = (v W + u) nss + ...).
-  const std::size_t row = static_cast<std::size_t>(W) * static_cast<std::size_t>(nss);
-  for (std::size_t gi = 0; gi < grids_.size(); ++gi) {
-    Grid& g = grids_[gi];
-    g.y_first = first[gi] < count ? static_cast<int>(first[gi] / row) * ss : 0;
-    g.y_end = first[gi] < count ? static_cast<int>(final[gi] / row + 1) * ss : 0;
+  // Each grid's sub-sample rows: those of the pixel rows whose levels span its level.
+  for (Grid& g : grids_) {
+    int first = H, end = 0;
+    for (int v = 0; v < H; ++v)
+      if (row_lo[static_cast<std::size_t>(v)] <= g.level && g.level <= row_hi[static_cast<std::size_t>(v)]) {
+        first = std::min(first, v);
+        end = v + 1;
+      }
+    g.y_first = first < end ? first * ss : 0;
+    g.y_end = first < end ? end * ss : 0;
   }
 }
 

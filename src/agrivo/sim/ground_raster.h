@@ -139,6 +139,20 @@ class GroundRaster {
   };
   /// level_'s value for a sub-sample whose ray's level is not drawn.
   static constexpr std::uint8_t kNoGrid = 0xFF;
+  /// What setSampleGrids finds each sub-sample's level from: c, the camera's height above the
+  /// relief's middle times the footprint's scale over the finest texel; the world z row of
+  /// R_ws; the coarsest level; and the grid drawn at each level (kNoGrid: none).
+  struct SampleLevels {
+    float c = 0.f, r20 = 0.f, r21 = 0.f, r22 = 0.f;
+    int last = 0;
+    std::uint8_t grid_of_level[32];
+  };
+  /// setSampleGrids' operations for `count` (a multiple of 16) consecutive sub-samples of one
+  /// pixel row, 2 x 2 a pixel (rays: their x, y, z; pixel_angle: their pixels'), sixteen at a
+  /// time (ground_raster_cells16.cpp, where sixteenLanesAvailable): their grids into out, and
+  /// the lowest and highest level of those that descend into *lo, *hi (kept where none does).
+  static void sampleLevels16(const SampleLevels& in, const float* rays, const float* pixel_angle, std::size_t count,
+                             std::uint8_t* out, int* lo, int* hi);
   /// level_ for every sub-sample, and each grid's rows (build(), once grids_ are chosen).
   void setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d& R_ws, const Eigen::Vector3f* rays,
                       const float* pixel_angle, int W, int ss, std::size_t count, double footprint_scale);

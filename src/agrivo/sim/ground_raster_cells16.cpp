@@ -11,7 +11,8 @@
 // test and the stores go lane by lane, in the cells' order, as drawCell would make them; a
 // cell with a larger box is drawn by drawCell. So the same cells as one by one, to the bit.
 // projectRun projects a run of a grid column's vertices (a pinhole camera) in 8-vectors of
-// doubles, with build()'s operations in its order: the same floats.
+// doubles, with build()'s operations in its order: the same floats. sampleLevels16 finds the
+// sub-samples' levels (setSampleGrids) sixteen at a time, in the same float operations.
 //
 // Fused multiply-adds are off in this file (as in terrain_packets8.cpp), so each product is
 // rounded as in the one-by-one code.
@@ -205,13 +206,60 @@ void GroundRaster::projectRun(const float* heights, int count, double j0, double
   }
 }
 
+void GroundRaster::sampleLevels16(const SampleLevels& in, const float* rays, const float* pixel_angle,
+                                  std::size_t count, std::uint8_t* out, int* lo, int* hi) {
+  // setSampleGrids' operations in the lanes, in their order: the same levels and grids. (No
+  // intrinsic whose unset lanes GCC 12 warns about: the gathers masked, the rest in GCC's
+  // vector operations.)
+  typedef float F4 __attribute__((vector_size(16)));
+  typedef std::uint32_t U16 __attribute__((vector_size(64)));
+  typedef std::uint8_t B16 __attribute__((vector_size(16)));
+  const __m512i lane3 = (__m512i)(J16{0, 3, 6, 9, 12, 15, 18, 21, 24, 27, 30, 33, 36, 39, 42, 45});
+  J16 table_lo, table_hi;
+  for (int l = 0; l < 16; ++l) {
+    table_lo[l] = in.grid_of_level[l];
+    table_hi[l] = in.grid_of_level[16 + l];
+  }
+  const F16 c = splat16(in.c), r20 = splat16(in.r20), r21 = splat16(in.r21), r22 = splat16(in.r22);
+  const F16 floor_down = splat16(1e-3f), descends_at = splat16(1e-12f);
+  const J16 last = J16{} + in.last, zero = J16{}, none = J16{} + kNoGrid;
+  J16 lo_l = J16{} + *lo, hi_l = J16{} + *hi;
+  for (std::size_t k = 0; k < count; k += 16) {
+    const float* p = rays + 3 * k;
+    const F16 x = (F16)_mm512_mask_i32gather_ps(_mm512_setzero_ps(), 0xFFFF, lane3, p, 4);
+    const F16 y = (F16)_mm512_mask_i32gather_ps(_mm512_setzero_ps(), 0xFFFF, lane3, p + 1, 4);
+    const F16 z = (F16)_mm512_mask_i32gather_ps(_mm512_setzero_ps(), 0xFFFF, lane3, p + 2, 4);
+    F4 a4;
+    std::memcpy(&a4, pixel_angle + k / 4, sizeof a4);
+    const F16 angle = __builtin_shufflevector(a4, a4, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3);
+    const F16 ca = c * angle;
+    const F16 down = -(r20 * x + r21 * y + r22 * z);
+    const F16 q = ca * ca / (down * down * (down < floor_down ? floor_down : down));
+    const J16 e = (J16)((U16)q >> 23) - 127;
+    const J16 half = e >> 1;
+    const J16 l = half < zero ? zero : (last < half ? last : half);
+    const J16 descends = down > descends_at;
+    const J16 grid = __builtin_shuffle(table_lo, table_hi, l);
+    const B16 id = __builtin_convertvector(descends ? grid : none, B16);
+    std::memcpy(out + k, &id, sizeof id);
+    lo_l = descends & (l < lo_l) ? l : lo_l;
+    hi_l = descends & (hi_l < l) ? l : hi_l;
+  }
+  for (int i = 0; i < 16; ++i) {
+    *lo = lo_l[i] < *lo ? static_cast<int>(lo_l[i]) : *lo;
+    *hi = *hi < hi_l[i] ? static_cast<int>(hi_l[i]) : *hi;
+  }
+}
+
 #pragma GCC pop_options
 
 #else  // not x86-64: build() sets its cells up one by one, and projects them so
 
 bool GroundRaster::sixteenLanesAvailable() { return false; }
-void GroundRaster::drawCells16(const Grid&, int, int, int, int, const std::size_t*, const std::size_t*, std::uint8_t*,
-                               std::uint8_t) {}
+void GroundRaster::drawCells16(const Grid&, int, int, int, int, const std::size_t*, const std::size_t*,
+                               const std::uint8_t*, std::uint8_t) {}
+void GroundRaster::sampleLevels16(const SampleLevels&, const float*, const float*, std::size_t, std::uint8_t*, int*,
+                                  int*) {}
 void GroundRaster::projectRun(const float*, int, double, double, const double*, const double*, const double*, double,
                               double, double, double, int, float*, float*, float*, float*) {}
 int GroundRaster::hitPackets8(const std::size_t* samples, const Eigen::Vector3d* dirs,
