@@ -79,6 +79,59 @@ namespace agrivo::sim {
 
 bool GroundRaster::sixteenLanesAvailable() { return Terrain::Sampler::eightLanesAvailable(); }
 
+namespace {
+
+// drawCellSpans (raster_cells.h) with each line's sub-samples sixteen at a time: the weights at
+// each (a + u su, as drawCellSpans computes them), insideCell's test (pqr first) and 1 / depth
+// in the lanes, without its branches; the depth test and the stores lane by lane, in u's
+// order. So the same depths and cells.
+void drawCellSpans16(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index, float* depth,
+                     std::int32_t* cell, const std::uint8_t* level, std::uint8_t slot) {
+  const bool by_rows = c.x1 - c.x0 >= c.y1 - c.y0;
+  const int u1 = by_rows ? c.x1 - c.x0 : c.y1 - c.y0, v1 = by_rows ? c.y1 - c.y0 : c.x1 - c.x0;
+  const float su1a = by_rows ? c.s1a : c.t1a, su1b = by_rows ? c.s1b : c.t1b;
+  const float su2a = by_rows ? c.s2a : c.t2a, su2d = by_rows ? c.s2d : c.t2d;
+  const float sv1a = by_rows ? c.t1a : c.s1a, sv1b = by_rows ? c.t1b : c.s1b;
+  const float sv2a = by_rows ? c.t2a : c.s2a, sv2d = by_rows ? c.t2d : c.s2d;
+  const float last = static_cast<float>(u1);
+  const F16 lane = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+  const F16 edge = splat16(kRasterEdge), one = splat16(1.f);
+  const F16 wc = splat16(c.wc), da = splat16(c.wa - c.wc), db = splat16(c.wb - c.wc), dd = splat16(c.wd - c.wc);
+  for (int v = 0; v <= v1; ++v) {
+    const auto fv = static_cast<float>(v);
+    const float a1 = c.r1a + fv * sv1a, b1 = c.r1b + fv * sv1b;
+    const float a2 = c.r2a + fv * sv2a, d2 = c.r2d + fv * sv2d;
+    float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
+    widenSpan(a1, b1, su1a, su1b, &lo, &hi);
+    widenSpan(a2, d2, su2a, su2d, &lo, &hi);
+    if (!(lo <= hi)) continue;
+    const int ua = static_cast<int>(std::max(0.f, std::min(last, lo - 1.f)));
+    const int ub = std::min(u1, static_cast<int>(std::max(0.f, std::min(last, hi + 1.f))) + 1);
+    const std::size_t line = by_rows ? row_index[c.y0 + v] : col_index[c.x0 + v];
+    for (int u0 = ua; u0 <= ub; u0 += 16) {
+      const F16 fu = static_cast<float>(u0) + lane;  // (exact: small integers)
+      const F16 l1a = a1 + fu * su1a, l1b = b1 + fu * su1b, l2a = a2 + fu * su2a, l2d = d2 + fu * su2d;
+      const J16 in1 = (l1a >= edge) & (l1b >= edge) & (one - l1a - l1b >= edge);
+      const J16 in2 = (l2a >= edge) & (l2d >= edge) & (one - l2a - l2d >= edge);
+      const F16 w1 = wc + l1a * da + l1b * db, w2 = wc + l2a * da + l2d * dd;
+      const F16 w = in1 ? w1 : w2;
+      const unsigned count = static_cast<unsigned>(ub - u0 + 1);
+      unsigned inside = laneBits(in1 | in2) & (count >= 16 ? 0xFFFFu : (1u << count) - 1u);
+      for (; inside != 0; inside &= inside - 1) {
+        const int l = __builtin_ctz(inside);
+        const int u = u0 + l;
+        const std::size_t k = by_rows ? line + col_index[c.x0 + u] : row_index[c.y0 + u] + line;
+        const float wl = w[l];
+        if (!(wl > depth[k]) || level[k] != slot) continue;
+        depth[k] = wl;
+        cell[k] = c.id;
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, const std::size_t* row_index,
                                const std::size_t* col_index, const std::uint8_t* levels, std::uint8_t slot) {
   const auto nj = static_cast<std::size_t>(g.nj);
@@ -139,7 +192,11 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, co
     const int l = __builtin_ctz(todo);
     const auto id = static_cast<std::int32_t>((ai << 16) | (aj + l));
     if (big >> l & 1u) {
-      drawCell(cellOfLane(c, l, id), row_index, col_index, depth, cell, levels, slot);
+      const CellSetup cs = cellOfLane(c, l, id);
+      if (cs.x1 - cs.x0 >= kSpanWidth || cs.y1 - cs.y0 >= kSpanWidth)
+        drawCellSpans16(cs, row_index, col_index, depth, cell, levels, slot);
+      else
+        drawCell(cs, row_index, col_index, depth, cell, levels, slot);
       continue;
     }
     const int x = x0[l], y = y0[l];
