@@ -130,6 +130,44 @@ void drawCellSpans16(const CellSetup& c, const std::size_t* row_index, const std
   }
 }
 
+// drawCell's loop over a box of at most 4 x 4 sub-samples in the lanes of one 16-vector (lane
+// 4 y + x): its weights at each sub-sample as drawCell adds them up (each row's start by the
+// steps along y, then along the row by the steps along x), insideCell's test and 1 / depth;
+// the depth test and the stores lane by lane in drawCell's order (row by row). So the same
+// depths and cells as drawCell.
+void drawBox16(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index, float* depth,
+               std::int32_t* cell, const std::uint8_t* level, std::uint8_t slot) {
+  // Each weight at the 4 x 4 sub-samples from (x0, y0), lane 4 y + x.
+  auto weights = [](float r, float t, float step) {
+    const float r1 = r + t, r2 = r1 + t, r3 = r2 + t;
+    const F4 c0 = {r, r1, r2, r3};  // x = 0 of rows 0 .. 3
+    const F4 c1 = c0 + step, c2 = c1 + step, c3 = c2 + step;
+    const F8h lo = __builtin_shufflevector(c0, c1, 0, 4, 1, 5, 2, 6, 3, 7);  // x 0, 1 of rows 0 .. 3
+    const F8h hi = __builtin_shufflevector(c2, c3, 0, 4, 1, 5, 2, 6, 3, 7);  // x 2, 3
+    return __builtin_shufflevector(lo, hi, 0, 1, 8, 9, 2, 3, 10, 11, 4, 5, 12, 13, 6, 7, 14, 15);
+  };
+  const F16 l1a = weights(c.r1a, c.t1a, c.s1a), l1b = weights(c.r1b, c.t1b, c.s1b);
+  const F16 l2a = weights(c.r2a, c.t2a, c.s2a), l2d = weights(c.r2d, c.t2d, c.s2d);
+  const F16 edge = splat16(kRasterEdge), one = splat16(1.f);
+  const F16 wc = splat16(c.wc);
+  const J16 in1 = (l1a >= edge) & (l1b >= edge) & (one - l1a - l1b >= edge);
+  const J16 in2 = (l2a >= edge) & (l2d >= edge) & (one - l2a - l2d >= edge);
+  const F16 w1 = wc + l1a * splat16(c.wa - c.wc) + l1b * splat16(c.wb - c.wc);
+  const F16 w2 = wc + l2a * splat16(c.wa - c.wc) + l2d * splat16(c.wd - c.wc);
+  const F16 w = in1 ? w1 : w2;
+  // The box's lanes: x <= x1 - x0 and y <= y1 - y0.
+  const J16 lane = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+  const J16 in_box = ((lane & 3) <= c.x1 - c.x0) & ((lane >> 2) <= c.y1 - c.y0);
+  for (unsigned inside = laneBits((in1 | in2) & in_box); inside != 0; inside &= inside - 1) {
+    const int l = __builtin_ctz(inside);
+    const std::size_t k = row_index[c.y0 + (l >> 2)] + col_index[c.x0 + (l & 3)];
+    const float wl = w[l];
+    if (!(wl > depth[k]) || level[k] != slot) continue;
+    depth[k] = wl;
+    cell[k] = c.id;
+  }
+}
+
 }  // namespace
 
 void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, const std::size_t* row_index,
@@ -196,7 +234,7 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, co
       if (cs.x1 - cs.x0 >= kSpanWidth || cs.y1 - cs.y0 >= kSpanWidth)
         drawCellSpans16(cs, row_index, col_index, depth, cell, levels, slot);
       else
-        drawCell(cs, row_index, col_index, depth, cell, levels, slot);
+        drawBox16(cs, row_index, col_index, depth, cell, levels, slot);
       continue;
     }
     const int x = x0[l], y = y0[l];
@@ -268,7 +306,6 @@ void GroundRaster::sampleLevels16(const SampleLevels& in, const float* rays, con
   // setSampleGrids' operations in the lanes, in their order: the same levels and grids. (No
   // intrinsic whose unset lanes GCC 12 warns about: the gathers masked, the rest in GCC's
   // vector operations.)
-  typedef float F4 __attribute__((vector_size(16)));
   typedef std::uint32_t U16 __attribute__((vector_size(64)));
   typedef std::uint8_t B16 __attribute__((vector_size(16)));
   const __m512i lane3 = (__m512i)(J16{0, 3, 6, 9, 12, 15, 18, 21, 24, 27, 30, 33, 36, 39, 42, 45});
