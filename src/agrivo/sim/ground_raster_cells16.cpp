@@ -121,10 +121,11 @@ void drawCellSpans16(const CellSetup& c, const std::size_t* row_index, const std
         const int l = __builtin_ctz(inside);
         const int u = u0 + l;
         const std::size_t k = by_rows ? line + col_index[c.x0 + u] : row_index[c.y0 + u] + line;
-        const float wl = w[l];
-        if (!(wl > depth[k]) || level[k] != slot) continue;
-        depth[k] = wl;
-        cell[k] = c.id;
+        // (Without a branch, as drawCells16's small cells.)
+        const float wl = w[l], old = depth[k];
+        const bool front = (wl > old) & (level[k] == slot);
+        depth[k] = front ? wl : old;
+        cell[k] = front ? c.id : cell[k];
       }
     }
   }
@@ -161,10 +162,10 @@ void drawBox16(const CellSetup& c, const std::size_t* row_index, const std::size
   for (unsigned inside = laneBits((in1 | in2) & in_box); inside != 0; inside &= inside - 1) {
     const int l = __builtin_ctz(inside);
     const std::size_t k = row_index[c.y0 + (l >> 2)] + col_index[c.x0 + (l & 3)];
-    const float wl = w[l];
-    if (!(wl > depth[k]) || level[k] != slot) continue;
-    depth[k] = wl;
-    cell[k] = c.id;
+    const float wl = w[l], old = depth[k];
+    const bool front = (wl > old) & (level[k] == slot);
+    depth[k] = front ? wl : old;
+    cell[k] = front ? c.id : cell[k];
   }
 }
 
@@ -303,12 +304,17 @@ void GroundRaster::projectRun(const float* heights, int count, double j0, double
 
 void GroundRaster::sampleLevels16(const SampleLevels& in, const float* rays, const float* pixel_angle,
                                   std::size_t count, std::uint8_t* out, int* lo, int* hi) {
-  // setSampleGrids' operations in the lanes, in their order: the same levels and grids. (No
-  // intrinsic whose unset lanes GCC 12 warns about: the gathers masked, the rest in GCC's
-  // vector operations.)
+  // setSampleGrids' operations in the lanes, in their order: the same levels and grids (in
+  // GCC's vector operations: its intrinsics with unset lanes draw GCC 12's warnings).
   typedef std::uint32_t U16 __attribute__((vector_size(64)));
   typedef std::uint8_t B16 __attribute__((vector_size(16)));
-  const __m512i lane3 = (__m512i)(J16{0, 3, 6, 9, 12, 15, 18, 21, 24, 27, 30, 33, 36, 39, 42, 45});
+  J16 pick01[3], pick2[3];
+  for (int c = 0; c < 3; ++c)
+    for (int l = 0; l < 16; ++l) {
+      const int i = 3 * l + c;
+      pick01[c][l] = i < 32 ? i : 0;
+      pick2[c][l] = i < 32 ? l : 16 + (i - 32);
+    }
   J16 table_lo, table_hi;
   for (int l = 0; l < 16; ++l) {
     table_lo[l] = in.grid_of_level[l];
@@ -319,10 +325,12 @@ void GroundRaster::sampleLevels16(const SampleLevels& in, const float* rays, con
   const J16 last = J16{} + in.last, zero = J16{}, none = J16{} + kNoGrid;
   J16 lo_l = J16{} + *lo, hi_l = J16{} + *hi;
   for (std::size_t k = 0; k < count; k += 16) {
-    const float* p = rays + 3 * k;
-    const F16 x = (F16)_mm512_mask_i32gather_ps(_mm512_setzero_ps(), 0xFFFF, lane3, p, 4);
-    const F16 y = (F16)_mm512_mask_i32gather_ps(_mm512_setzero_ps(), 0xFFFF, lane3, p + 1, 4);
-    const F16 z = (F16)_mm512_mask_i32gather_ps(_mm512_setzero_ps(), 0xFFFF, lane3, p + 2, 4);
+    // The sixteen rays' x, y, z out of their 48 floats: element 3 l + c of (a0, a1, a2), from
+    // a0 and a1 where it lies in them, then from a2.
+    const F16 a0 = load16(rays + 3 * k), a1 = load16(rays + 3 * k + 16), a2 = load16(rays + 3 * k + 32);
+    const F16 x = __builtin_shuffle(__builtin_shuffle(a0, a1, pick01[0]), a2, pick2[0]);
+    const F16 y = __builtin_shuffle(__builtin_shuffle(a0, a1, pick01[1]), a2, pick2[1]);
+    const F16 z = __builtin_shuffle(__builtin_shuffle(a0, a1, pick01[2]), a2, pick2[2]);
     F4 a4;
     std::memcpy(&a4, pixel_angle + k / 4, sizeof a4);
     const F16 angle = __builtin_shufflevector(a4, a4, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3);
