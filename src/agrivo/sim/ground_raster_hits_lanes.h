@@ -139,7 +139,9 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
         const D c_wa = gy + t_in * dw - fj;
         const CellCrossingOf<D> x =
             cellCrossing(v00, v10, v01, v11, c_ua, c_wa, oz + t_in * dz, dz, du, dw);
-        const D root = firstBilinearRoots(x.f0, x.f1, x.f2, t_out - t_in);
+        // (The bracket's division only where a lane that may cross could dip, as the march's.)
+        const D root = firstBilinearRoots(
+            x.f0, x.f1, x.f2, bracketBilinearRootsUnlessDips(x.f0, x.f1, x.f2, t_out - t_in, live & ~above));
         const D c_tau = above ? V::splat(-2.0) : (x.f0 <= zero ? zero : root);
         const I hit = live & (c_tau >= zero);
         tau = hit ? c_tau : tau;
