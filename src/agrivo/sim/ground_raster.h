@@ -81,6 +81,8 @@ struct GroundRasterOptions {
 
 class GroundRaster {
  public:
+  /// sampleGrid()'s value for a sub-sample whose ray's level is not drawn.
+  static constexpr std::uint8_t kNoGrid = 0xFF;
   /// Cells hit() walks forward from the one the raster found, at most.
   static constexpr int kForward = 16;
 
@@ -118,6 +120,21 @@ class GroundRaster {
   bool drawn() const { return !grids_.empty(); }
   /// How many levels the last build() drew (for tests).
   std::size_t levelsDrawn() const { return grids_.size(); }
+  /// A level the last build() drew: its vertex grid, the sub-samples step 1 found asking for
+  /// it, and the sub-sample rows its cells were drawn over (build/bin/raster_stats).
+  struct LevelDrawn {
+    int level = 0;
+    int vertices_x = 0, vertices_y = 0;
+    double samples = 0.0;
+    int y_first = 0, y_end = 0;
+  };
+  LevelDrawn levelDrawn(std::size_t i) const {
+    const Grid& g = grids_.at(i);
+    return {g.level, g.ni, g.nj, g.samples, g.y_first, g.y_end};
+  }
+  /// The grid sub-sample k takes its cells from (kNoGrid: none; valid after a build() that
+  /// drew a level).
+  std::uint8_t sampleGrid(std::size_t k) const { return level_.at(k); }
   /// Whether build() found a cell for sub-sample k (hit() may still leave it to the march).
   bool hasCell(std::size_t k) const { return k < depth_.size() && depth_[k] > 0.f; }
   /// Whether another build found the same cell, at the same depth, for every sub-sample (for
@@ -137,8 +154,6 @@ class GroundRaster {
     int y_first = 0, y_end = 0;     // the sub-sample rows [y_first, y_end) holding those
                                     // (setSampleGrids), outside which its cells are not drawn
   };
-  /// level_'s value for a sub-sample whose ray's level is not drawn.
-  static constexpr std::uint8_t kNoGrid = 0xFF;
   /// What setSampleGrids finds each sub-sample's level from: c, the camera's height above the
   /// relief's middle times the footprint's scale over the finest texel; the world z row of
   /// R_ws; the coarsest level; and the grid drawn at each level (kNoGrid: none).

@@ -79,6 +79,11 @@ class Renderer {
   const SE3d& T_BS() const { return T_BS_; }
   const RenderOptions& options() const { return options_; }
   const Scene& scene() const { return *scene_; }
+  /// The unit ray of each sub-sample in the camera frame, in the order (v, u, sy, sx) (z NaN:
+  /// outside the lens model), and the angle one sub-sample subtends at each pixel (rad): what
+  /// the frames' rays and footprints are made from (for tools and tests).
+  const std::vector<Eigen::Vector3f>& subSampleRays() const { return rays_s_; }
+  const std::vector<float>& subSampleAngles() const { return pixel_angle_; }
 
   /// Linear radiance image (CV_32FC1, camera size) for the body at T_w_b at time t_ns
   /// (t_ns moves boxes and shadows that move). Call Terrain::beginEpoch() between frames
