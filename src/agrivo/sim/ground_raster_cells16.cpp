@@ -87,30 +87,18 @@ namespace {
 // order. So the same depths and cells.
 void drawCellSpans16(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index, float* depth,
                      std::int32_t* cell, const std::uint8_t* level, std::uint8_t slot) {
-  const bool by_rows = c.x1 - c.x0 >= c.y1 - c.y0;
-  const int u1 = by_rows ? c.x1 - c.x0 : c.y1 - c.y0, v1 = by_rows ? c.y1 - c.y0 : c.x1 - c.x0;
-  const float su1a = by_rows ? c.s1a : c.t1a, su1b = by_rows ? c.s1b : c.t1b;
-  const float su2a = by_rows ? c.s2a : c.t2a, su2d = by_rows ? c.s2d : c.t2d;
-  const float sv1a = by_rows ? c.t1a : c.s1a, sv1b = by_rows ? c.t1b : c.s1b;
-  const float sv2a = by_rows ? c.t2a : c.s2a, sv2d = by_rows ? c.t2d : c.s2d;
-  const float last = static_cast<float>(u1);
+  const SpanLines s(c);
   const F16 lane = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
   const F16 edge = splat16(kRasterEdge), one = splat16(1.f);
   const F16 wc = splat16(c.wc), da = splat16(c.wa - c.wc), db = splat16(c.wb - c.wc), dd = splat16(c.wd - c.wc);
-  for (int v = 0; v <= v1; ++v) {
-    const auto fv = static_cast<float>(v);
-    const float a1 = c.r1a + fv * sv1a, b1 = c.r1b + fv * sv1b;
-    const float a2 = c.r2a + fv * sv2a, d2 = c.r2d + fv * sv2d;
-    float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
-    widenSpan(a1, b1, su1a, su1b, &lo, &hi);
-    widenSpan(a2, d2, su2a, su2d, &lo, &hi);
-    if (!(lo <= hi)) continue;
-    const int ua = static_cast<int>(std::max(0.f, std::min(last, lo - 1.f)));
-    const int ub = std::min(u1, static_cast<int>(std::max(0.f, std::min(last, hi + 1.f))) + 1);
-    const std::size_t line = by_rows ? row_index[c.y0 + v] : col_index[c.x0 + v];
+  for (int v = 0; v <= s.v1; ++v) {
+    float a1, b1, a2, d2;
+    int ua, ub;
+    if (!s.line(c, v, &a1, &b1, &a2, &d2, &ua, &ub)) continue;
+    const std::size_t line = s.by_rows ? row_index[c.y0 + v] : col_index[c.x0 + v];
     for (int u0 = ua; u0 <= ub; u0 += 16) {
       const F16 fu = static_cast<float>(u0) + lane;  // (exact: small integers)
-      const F16 l1a = a1 + fu * su1a, l1b = b1 + fu * su1b, l2a = a2 + fu * su2a, l2d = d2 + fu * su2d;
+      const F16 l1a = a1 + fu * s.su1a, l1b = b1 + fu * s.su1b, l2a = a2 + fu * s.su2a, l2d = d2 + fu * s.su2d;
       const J16 in1 = (l1a >= edge) & (l1b >= edge) & (one - l1a - l1b >= edge);
       const J16 in2 = (l2a >= edge) & (l2d >= edge) & (one - l2a - l2d >= edge);
       const F16 w1 = wc + l1a * da + l1b * db, w2 = wc + l2a * da + l2d * dd;
@@ -120,7 +108,7 @@ void drawCellSpans16(const CellSetup& c, const std::size_t* row_index, const std
       for (; inside != 0; inside &= inside - 1) {
         const int l = __builtin_ctz(inside);
         const int u = u0 + l;
-        const std::size_t k = by_rows ? line + col_index[c.x0 + u] : row_index[c.y0 + u] + line;
+        const std::size_t k = s.by_rows ? line + col_index[c.x0 + u] : row_index[c.y0 + u] + line;
         // (Without a branch, as drawCells16's small cells.)
         const float wl = w[l], old = depth[k];
         const bool front = (wl > old) & (level[k] == slot);

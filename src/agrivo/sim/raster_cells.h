@@ -68,38 +68,64 @@ inline void widenSpan(float a, float b, float sa, float sb, float* lo, float* hi
   *hi = std::max(*hi, t_hi);
 }
 
-/// drawCell for a large box, along its longer side: each row's (or column's) sub-samples from
-/// one before to one after the span its triangles may cover (widenSpan), their weights
-/// evaluated at each sub-sample (not summed along the row), with drawCell's test and
-/// 1 / depth. (The weights' tolerance, kRasterEdge, is far above their rounding, so a
-/// sub-sample inside a triangle is taken either way.)
+/// drawCellSpans' lines over a large box, along its longer side (u: x, or y for a tall box),
+/// stepped along v: each line's weights at its first sub-sample, their steps along it, and the
+/// sub-samples from one before to one after the span its triangles may cover (widenSpan). Shared
+/// with the sixteen-lane drawing (ground_raster_cells16.cpp), so both take the same lines.
+struct SpanLines {
+  bool by_rows;
+  int u1, v1;
+  float su1a, su1b, su2a, su2d, sv1a, sv1b, sv2a, sv2d;
+  explicit SpanLines(const CellSetup& c)
+      : by_rows(c.x1 - c.x0 >= c.y1 - c.y0),
+        u1(by_rows ? c.x1 - c.x0 : c.y1 - c.y0),
+        v1(by_rows ? c.y1 - c.y0 : c.x1 - c.x0),
+        su1a(by_rows ? c.s1a : c.t1a),
+        su1b(by_rows ? c.s1b : c.t1b),
+        su2a(by_rows ? c.s2a : c.t2a),
+        su2d(by_rows ? c.s2d : c.t2d),
+        sv1a(by_rows ? c.t1a : c.s1a),
+        sv1b(by_rows ? c.t1b : c.s1b),
+        sv2a(by_rows ? c.t2a : c.s2a),
+        sv2d(by_rows ? c.t2d : c.s2d) {}
+  /// Line v: its weights at u = 0 (a1, b1 of p and q in pqr, a2, d2 of p and s in prs) and its
+  /// sub-samples [*ua, *ub]; false: its triangles cover none of it.
+  bool line(const CellSetup& c, int v, float* a1, float* b1, float* a2, float* d2, int* ua, int* ub) const {
+    const auto fv = static_cast<float>(v);
+    *a1 = c.r1a + fv * sv1a;
+    *b1 = c.r1b + fv * sv1b;
+    *a2 = c.r2a + fv * sv2a;
+    *d2 = c.r2d + fv * sv2d;
+    float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
+    widenSpan(*a1, *b1, su1a, su1b, &lo, &hi);
+    widenSpan(*a2, *d2, su2a, su2d, &lo, &hi);
+    if (!(lo <= hi)) return false;
+    // (Clamped to the box before the conversions: the span may be unbounded.)
+    const float last = static_cast<float>(u1);
+    *ua = static_cast<int>(std::max(0.f, std::min(last, lo - 1.f)));
+    *ub = std::min(u1, static_cast<int>(std::max(0.f, std::min(last, hi + 1.f))) + 1);
+    return true;
+  }
+};
+
+/// drawCell for a large box, line by line (SpanLines), the weights evaluated at each
+/// sub-sample (not summed along the line), with drawCell's test and 1 / depth. (The weights'
+/// tolerance, kRasterEdge, is far above their rounding, so a sub-sample inside a triangle is
+/// taken either way.)
 inline void drawCellSpans(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index,
                           float* depth, std::int32_t* cell, const std::uint8_t* level, std::uint8_t slot) {
-  // Lines along u (x, or y for a tall box), stepped along v: the weights' steps along each.
-  const bool by_rows = c.x1 - c.x0 >= c.y1 - c.y0;
-  const int u1 = by_rows ? c.x1 - c.x0 : c.y1 - c.y0, v1 = by_rows ? c.y1 - c.y0 : c.x1 - c.x0;
-  const float su1a = by_rows ? c.s1a : c.t1a, su1b = by_rows ? c.s1b : c.t1b;
-  const float su2a = by_rows ? c.s2a : c.t2a, su2d = by_rows ? c.s2d : c.t2d;
-  const float sv1a = by_rows ? c.t1a : c.s1a, sv1b = by_rows ? c.t1b : c.s1b;
-  const float sv2a = by_rows ? c.t2a : c.s2a, sv2d = by_rows ? c.t2d : c.s2d;
-  const float last = static_cast<float>(u1);
-  for (int v = 0; v <= v1; ++v) {
-    const auto fv = static_cast<float>(v);
-    const float a1 = c.r1a + fv * sv1a, b1 = c.r1b + fv * sv1b;
-    const float a2 = c.r2a + fv * sv2a, d2 = c.r2d + fv * sv2d;
-    float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
-    widenSpan(a1, b1, su1a, su1b, &lo, &hi);
-    widenSpan(a2, d2, su2a, su2d, &lo, &hi);
-    if (!(lo <= hi)) continue;
-    // (Clamped to the box before the conversions: the span may be unbounded.)
-    const int ua = static_cast<int>(std::max(0.f, std::min(last, lo - 1.f)));
-    const int ub = std::min(u1, static_cast<int>(std::max(0.f, std::min(last, hi + 1.f))) + 1);
+  const SpanLines s(c);
+  for (int v = 0; v <= s.v1; ++v) {
+    float a1, b1, a2, d2;
+    int ua, ub;
+    if (!s.line(c, v, &a1, &b1, &a2, &d2, &ua, &ub)) continue;
     for (int u = ua; u <= ub; ++u) {
       const auto fu = static_cast<float>(u);
-      const float l1a = a1 + fu * su1a, l1b = b1 + fu * su1b, l2a = a2 + fu * su2a, l2d = d2 + fu * su2d;
+      const float l1a = a1 + fu * s.su1a, l1b = b1 + fu * s.su1b, l2a = a2 + fu * s.su2a, l2d = d2 + fu * s.su2d;
       float w;
       if (!insideCell(c, l1a, l1b, l2a, l2d, &w)) continue;
-      const std::size_t k = by_rows ? row_index[c.y0 + v] + col_index[c.x0 + u] : row_index[c.y0 + u] + col_index[c.x0 + v];
+      const std::size_t k =
+          s.by_rows ? row_index[c.y0 + v] + col_index[c.x0 + u] : row_index[c.y0 + u] + col_index[c.x0 + v];
       if (!(w > depth[k]) || level[k] != slot) continue;
       depth[k] = w;
       cell[k] = c.id;
