@@ -3,27 +3,29 @@
 // by rasterizing the cells instead of marching every ray (Terrain::Sampler::firstHits), and
 // the ray's exact crossing with that cell's surface.
 //
-// For one frame (camera pose, the renderer's sub-sample rays):
-//  1. Which mip levels to draw, and where: the march crosses the relief at the level of the
-//     footprint t * angle, which grows along the ray. From a sparse subset of the rays, the
-//     ground each level is asked for all along a ray (where it enters the terrain's height
-//     range and where it leaves it, or where the footprint asks for a coarser level) is
-//     boxed. A level is drawn unless its grid holds more than
-//     options.max_vertices_per_sample vertices for each sub-sample asking for it.
+// For one frame (camera pose, the renderer's sub-sample rays), from a camera at least the
+// relief's depth above it (Terrain::oneLevelPerRay; from lower down nothing is drawn and every
+// ray is marched):
+//  1. Which mip levels to draw, and where: the march crosses each ray's relief at one level,
+//     its footprint's at the relief's middle height. From a sparse subset of the rays, the
+//     ground each level's rays see (from where they enter the terrain's height range to where
+//     they leave it) is boxed. A level is drawn unless its grid holds more than
+//     options.max_vertices_per_sample vertices in view for each sub-sample asking for it.
 //  2. Its grid vertices over that box are projected with the camera model (tiles whose box
-//     falls outside the image are skipped), and each bilinear cell is drawn as two triangles
-//     into a buffer of sub-samples with a depth test (on 1 / depth, interpolated affinely in
-//     the image), unless the boxes of its cells would hold many times the sub-samples asking
-//     for it (options.max_box_samples_per_sample: blades of grass seen from the side, which
-//     the march crosses more cheaply). Each cell is split along the diagonal that keeps both triangles on or above
-//     its bilinear surface, so a ray meets some cell's triangles before it meets any surface:
-//     the triangles drawn in front at a sub-sample belong to the first cell whose triangles
-//     the ray meets, and the ray's first crossing lies in that cell or in one after it.
+//     falls outside the image are skipped); every sub-sample's level is found (in floats); and
+//     each bilinear cell is drawn as two triangles into the sub-samples of its own level with a
+//     depth test (on 1 / depth, interpolated affinely in the image), over the rows holding
+//     them, unless the boxes of its cells would hold many times the sub-samples asking for it
+//     (options.max_box_samples_per_sample: blades of grass seen from the side, which the march
+//     crosses more cheaply). Each cell is split along the diagonal that keeps both triangles on
+//     or above its bilinear surface, so a ray meets some cell's triangles before it meets any
+//     surface: the triangles drawn in front at a sub-sample belong to the first cell of its
+//     level whose triangles the ray meets, and the ray's first crossing lies in that cell or in
+//     one after it.
 //  3. hit(): the ray's first crossing, walking forward from that cell over the cells it
-//     crosses (the same quadratic per cell as the march), where the ray's footprint asks for
-//     the cell's level where the ray enters the relief's range and still at the crossing. A
-//     ray with no cell, another level, no crossing within a few cells, or one that enters a
-//     cell below its surface (rounding) is left to the march.
+//     crosses (the same quadratic per cell as the march), where the ray's level (checked in
+//     doubles) is the cell's. A ray with no cell, another level, no crossing within a few
+//     cells, or one that enters a cell below its surface (rounding) is left to the march.
 // On x86-64 CPUs with AVX2, step 2's cells are set up eight at a time and step 3's rays taken
 // four at a time, in the lanes of vector operations doing the one-by-one operations in their
 // order (ground_raster_packets.cpp); with AVX-512, the cells sixteen at a time, the vertices
@@ -49,8 +51,9 @@ struct GroundRasterOptions {
   /// surface (what makes the first crossing lie in the cell found or after it); false: always
   /// along (i, j)-(i+1, j+1), for comparison.
   bool conservative_diagonal = true;
-  /// A level whose vertex grid has more than this many vertices per sub-sample seeing it is
-  /// left to the march. Under the downward rig a level's cells are larger than the
+  /// A level whose vertex grid has more than this many vertices in view (in tiles whose box
+  /// projects into the image) per sub-sample seeing it is left to the march. Under the
+  /// downward rig a level's cells are larger than the
   /// sub-samples (under one vertex a sub-sample); a tilted camera uses each level at its own
   /// footprint over a receding ground, about 3 vertices a sub-sample (seed 000's rig). With
   /// the cells of up to 2 x 2 sub-samples drawn in vector lanes, drawing them pays there too
