@@ -278,7 +278,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
       const float lo_y = std::min(std::min(ay, by), std::min(cy, dy)), hi_y = std::max(std::max(ay, by), std::max(cy, dy));
       // (Also false for a corner that did not project: NaN.)
       // (Only the rows of this level's sub-samples.)
-      const auto first_y = static_cast<float>(g.y_first), last_y = static_cast<float>(std::min(H2, g.y_end) - 1);
+      const auto first_y = static_cast<float>(g.y_first), last_y = static_cast<float>(g.y_end - 1);
       if (!(hi_x >= 0.f && lo_x <= static_cast<float>(W2 - 1) && hi_y >= first_y && lo_y <= last_y)) return false;
       const float area1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
       const float area2 = (cx - ax) * (dy - ay) - (cy - ay) * (dx - ax);
@@ -335,12 +335,12 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     for (int ai = 0; ai + 1 < g.ni; ++ai)
       for (int aj = 0; aj + 1 < g.nj;) {
         if (sixteen && aj + 16 < g.nj) {
-          drawCells16(g, ai, aj, W2, H2, row_index.data(), col_index.data(), levels_drawn, slot);
+          drawCells16(g, ai, aj, W2, row_index.data(), col_index.data(), levels_drawn, slot);
           aj += 16;
           continue;
         }
         if (eight && aj + 8 < g.nj) {
-          const unsigned drawn = setUpCells(g, ai, aj, W2, H2, cs);
+          const unsigned drawn = setUpCells(g, ai, aj, W2, cs);
           for (int l = 0; l < 8; ++l)
             if (drawn >> l & 1u) drawCell(cs[l], row_index.data(), col_index.data(), depth_.data(), cell_.data(), levels_drawn, slot);
           aj += 8;
@@ -374,7 +374,7 @@ void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d&
   in.r22 = static_cast<float>(R_ws(2, 2));
   in.last = std::min(terrain.options().levels - 1, 31);  // (grid_of_level's size; levels are at most 24)
   // Per pixel row, the lowest and highest level of its sub-samples that descend.
-  std::vector<int> row_lo(static_cast<std::size_t>(H)), row_hi(static_cast<std::size_t>(H));
+  row_levels_.resize(static_cast<std::size_t>(H));
   const float* r = rays[0].data();
   const std::size_t per_row = static_cast<std::size_t>(W) * static_cast<std::size_t>(nss);
   const bool sixteen = options_.packets && options_.widest_lanes == 16 && sixteenLanesAvailable() && nss == 4 &&
@@ -404,14 +404,14 @@ void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d&
         }
       }
     }
-    row_lo[static_cast<std::size_t>(v)] = lo;
-    row_hi[static_cast<std::size_t>(v)] = hi;
+    row_levels_[static_cast<std::size_t>(v)] = {lo, hi};
   }
   // Each grid's sub-sample rows: those of the pixel rows whose levels span its level.
   for (Grid& g : grids_) {
     int first = H, end = 0;
     for (int v = 0; v < H; ++v)
-      if (row_lo[static_cast<std::size_t>(v)] <= g.level && g.level <= row_hi[static_cast<std::size_t>(v)]) {
+      if (row_levels_[static_cast<std::size_t>(v)].first <= g.level &&
+          g.level <= row_levels_[static_cast<std::size_t>(v)].second) {
         first = std::min(first, v);
         end = v + 1;
       }
@@ -484,10 +484,7 @@ int GroundRaster::hitEach(const std::size_t* samples, const Eigen::Vector3d* dir
   for (int k = 0; k < count; ++k) {
     if (!(t_ends[k] > 0.0)) {
       out[k] = Terrain::Sampler::SurfaceHit();
-    } else if (hitOne(samples[k], dirs[k], footprint_angles[k], &out[k])) {
-      // The march, up to t_end, would find this crossing, or none beyond t_end.
-      if (!(out[k].t < t_ends[k])) out[k] = Terrain::Sampler::SurfaceHit();
-    } else {
+    } else if (!hit(samples[k], dirs[k], footprint_angles[k], t_ends[k], &out[k])) {
       left[n_left++] = k;
     }
   }

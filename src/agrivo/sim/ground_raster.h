@@ -37,6 +37,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "agrivo/camera/camera.h"
@@ -84,7 +85,7 @@ struct GroundRasterOptions {
 
 class GroundRaster {
  public:
-  /// sampleGrid()'s value for a sub-sample whose ray's level is not drawn.
+  /// level_'s value for a sub-sample whose ray's level is not drawn.
   static constexpr std::uint8_t kNoGrid = 0xFF;
   /// Cells hit() walks forward from the one the raster found, at most.
   static constexpr int kForward = 16;
@@ -135,9 +136,6 @@ class GroundRaster {
     const Grid& g = grids_.at(i);
     return {g.level, g.ni, g.nj, g.samples, g.y_first, g.y_end};
   }
-  /// The grid sub-sample k takes its cells from (kNoGrid: none; valid after a build() that
-  /// drew a level).
-  std::uint8_t sampleGrid(std::size_t k) const { return level_.at(k); }
   /// Whether build() found a cell for sub-sample k (hit() may still leave it to the march).
   bool hasCell(std::size_t k) const { return k < depth_.size() && depth_[k] > 0.f; }
   /// Whether another build found the same cell, at the same depth, for every sub-sample (for
@@ -154,8 +152,8 @@ class GroundRaster {
     double gx = 0.0, gy = 0.0;    // the camera centre in the grid's coordinates (vertex (i0, j0) at 0)
     double r_lo = 0.0, r_hi = 0.0;  // footprints / finest texel asking for this level: [r_lo, r_hi)
     double samples = 0.0;           // sub-samples asking for it (step 1's estimate)
-    int y_first = 0, y_end = 0;     // the sub-sample rows [y_first, y_end) holding those
-                                    // (setSampleGrids), outside which its cells are not drawn
+    int y_first = 0, y_end = 0;     // the sub-sample rows [y_first, y_end) holding those, within
+                                    // the frame (setSampleGrids): its cells are drawn there only
   };
   /// What setSampleGrids finds each sub-sample's level from: c, the camera's height above the
   /// relief's middle times the footprint's scale over the finest texel; the world z row of
@@ -194,16 +192,16 @@ class GroundRaster {
   int hitLanes(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
                const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;
   /// The set-ups of the eight cells (ai, aj .. aj + 7) of grid g, all inside it, for drawing
-  /// into a frame of W2 x H2 sub-samples (its rows g.y_first .. g.y_end - 1) (build(), step 3; ground_raster_packets.cpp, x86-64
-  /// with AVX2): bit l of the result says whether cell aj + l covers a sub-sample, and out[l] is
-  /// then its set-up, the same as build()'s one by one.
-  unsigned setUpCells(const Grid& g, int ai, int aj, int W2, int H2, CellSetup* out) const;
+  /// into a frame W2 sub-samples wide, over the grid's rows g.y_first .. g.y_end - 1 (build(),
+  /// step 3; ground_raster_packets.cpp, x86-64 with AVX2): bit l of the result says whether cell
+  /// aj + l covers a sub-sample, and out[l] is then its set-up, the same as build()'s one by one.
+  unsigned setUpCells(const Grid& g, int ai, int aj, int W2, CellSetup* out) const;
   /// Whether drawCells16 and projectRun can run here (x86-64 with AVX-512 F, DQ and VL).
   static bool sixteenLanesAvailable();
-  /// Draws cells (ai, aj .. aj + 15) of grid g, all inside it, into a frame of W2 x H2
-  /// sub-samples (ground_raster_cells16.cpp): the same cells, depths and order as setUp and
-  /// drawCell one by one.
-  void drawCells16(const Grid& g, int ai, int aj, int W2, int H2, const std::size_t* row_index,
+  /// Draws cells (ai, aj .. aj + 15) of grid g, all inside it, into a frame W2 sub-samples
+  /// wide, over the grid's rows (ground_raster_cells16.cpp): the same cells, depths and order
+  /// as setUp and drawCell one by one.
+  void drawCells16(const Grid& g, int ai, int aj, int W2, const std::size_t* row_index,
                    const std::size_t* col_index, const std::uint8_t* levels, std::uint8_t slot);
   /// build()'s projection of `count` vertices of one grid column with a pinhole camera, eight
   /// at a time: vertex j (texel index j0 + j along y) of height heights[j]; p_i, col1, col2 the
@@ -223,6 +221,8 @@ class GroundRaster {
                                       // (none; empty: no grid drawn)
   std::vector<std::int32_t> cell_;    // per sub-sample with a cell: its cell (i << 16) | j in
                                       // its level's grid
+  std::vector<std::pair<int, int>> row_levels_;  // per pixel row, its sub-samples' lowest and
+                                                 // highest level (setSampleGrids)
   std::vector<std::uint8_t> level_;   // per sub-sample: the grid in grids_ of its ray's level
                                       // (kNoGrid: none drawn), whose cells alone it takes
   Eigen::Vector3d o_ = Eigen::Vector3d::Zero();

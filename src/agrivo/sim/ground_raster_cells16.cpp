@@ -159,7 +159,7 @@ void drawBox16(const CellSetup& c, const std::size_t* row_index, const std::size
 
 }  // namespace
 
-void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, const std::size_t* row_index,
+void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, const std::size_t* row_index,
                                const std::size_t* col_index, const std::uint8_t* levels, std::uint8_t slot) {
   const auto nj = static_cast<std::size_t>(g.nj);
   const std::size_t q00 = g.base + static_cast<std::size_t>(ai) * nj + static_cast<std::size_t>(aj);
@@ -180,7 +180,7 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, int H2, co
     along_ac = __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   }
   CellLanes<F16, J16> c;
-  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, g.y_first, H2 < g.y_end ? H2 : g.y_end, &c))
+  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, g.y_first, g.y_end, &c))
     return;
   const J16 draw = c.draw, x0 = c.x0, x1 = c.x1, y0 = c.y0, y1 = c.y1;
   const F16 r1a = c.r1a, r1b = c.r1b, r2a = c.r2a, r2d = c.r2d, s1a = c.s1a, s1b = c.s1b, s2a = c.s2a,
@@ -346,7 +346,7 @@ void GroundRaster::sampleLevels16(const SampleLevels& in, const float* rays, con
 #else  // not x86-64: build() sets its cells up one by one, and projects them so
 
 bool GroundRaster::sixteenLanesAvailable() { return false; }
-void GroundRaster::drawCells16(const Grid&, int, int, int, int, const std::size_t*, const std::size_t*,
+void GroundRaster::drawCells16(const Grid&, int, int, int, const std::size_t*, const std::size_t*,
                                const std::uint8_t*, std::uint8_t) {}
 void GroundRaster::sampleLevels16(const SampleLevels&, const float*, const float*, std::size_t, std::uint8_t*, int*,
                                   int*) {}

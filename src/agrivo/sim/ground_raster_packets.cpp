@@ -50,7 +50,7 @@ inline int laneBits(J8 m) { return __builtin_ia32_movmskps256((F8)m); }
 
 namespace agrivo::sim {
 
-unsigned GroundRaster::setUpCells(const Grid& g, int ai, int aj, int W2, int H2,
+unsigned GroundRaster::setUpCells(const Grid& g, int ai, int aj, int W2,
                                   CellSetup* out) const {
   const auto nj = static_cast<std::size_t>(g.nj);
   const std::size_t q00 = g.base + static_cast<std::size_t>(ai) * nj + static_cast<std::size_t>(aj);
@@ -71,7 +71,7 @@ unsigned GroundRaster::setUpCells(const Grid& g, int ai, int aj, int W2, int H2,
     }
   }
   CellLanes<F8, J8> c;
-  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, g.y_first, H2 < g.y_end ? H2 : g.y_end, &c))
+  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, g.y_first, g.y_end, &c))
     return 0;
   const int drawn = laneBits(c.draw);
   for (int l = 0; l < 8; ++l)
@@ -83,7 +83,7 @@ unsigned GroundRaster::setUpCells(const Grid& g, int ai, int aj, int W2, int H2,
 
 #else  // not x86-64: one by one (setUpCells is not called)
 
-unsigned GroundRaster::setUpCells(const Grid&, int, int, int, int, CellSetup*) const { return 0; }
+unsigned GroundRaster::setUpCells(const Grid&, int, int, int, CellSetup*) const { return 0; }
 
 int GroundRaster::hitPackets(const std::size_t* samples, const Eigen::Vector3d* dirs,
                              const double* footprint_angles, const double* t_ends, int count,

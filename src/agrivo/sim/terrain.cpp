@@ -358,7 +358,8 @@ void Terrain::Sampler::marchEach(const Eigen::Vector3d& o, const Eigen::Vector3d
     auto locate = [&](MarchState& s) {
       for (; s.t < s.t1 && s.guard < (1 << 22); ++s.guard) {
         double t = s.t;
-        const int l = static_cast<int>(levelFor((s.t_level < 0.0 ? t : s.t_level) * s.pixel_angle));  // >= 0: truncation is floor
+        // (>= 0: the truncation is the floor.)
+        const int l = static_cast<int>(levelFor((s.t_level < 0.0 ? t : s.t_level) * s.pixel_angle));
         if (l != s.level) {
           s.level = l;
           const double inv = inv_texel_[static_cast<std::size_t>(l)];

@@ -152,8 +152,8 @@ class Terrain {
     /// ray; otherwise the footprint at each block's entry, the level going coarser along the
     /// ray. The level's texel is then between half the footprint and the footprint where it
     /// is chosen, and within the relief between (1 + r) / 4r and (1 + r) / 2 of the footprint
-    /// (r: oneLevelPerRay's ratio, at most 2; 1.11 for seed 000's rig over sugar beet). A tile or block whose maximum the ray
-    /// passes above is skipped whole.
+    /// (r: oneLevelPerRay's ratio, at most 2; 1.11 for seed 000's rig over sugar beet). A tile
+    /// or block whose maximum the ray passes above is skipped whole.
     /// Inside a block every bilinear cell the ray crosses is looked at, and the crossing with
     /// its surface, a quadratic in t, is solved exactly. A flat terrain is its plane.
     SurfaceHit firstHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t0, double t1,
