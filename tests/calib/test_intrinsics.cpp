@@ -87,6 +87,7 @@ TEST(Intrinsics, FewViewsWithPoorCoverageAreNotTrustworthy) {
 
 TEST(Intrinsics, AViewWithAWrongCornerIsRejected) {
   auto views = realViews("left");
+  ASSERT_EQ(views.size(), 13u);  // (without the real images, a failure rather than a crash)
   // Swap two corners of one view: a detection error of several pixels.
   std::swap(views[4].image_points[10], views[4].image_points[30]);
   const IntrinsicsResult r = calibrateIntrinsics(views, 640, 480);
