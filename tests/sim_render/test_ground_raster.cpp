@@ -249,6 +249,69 @@ TEST(GroundRaster, PacketHitsAreTheOneByOneHits) {
   }
 }
 
+// Leaving out the triangles that face away from the camera keeps each sub-sample's nearest
+// triangle (the ray's first meeting with them faces it), so the raster gives the same hits,
+// but for a few rays at the triangles' shared edges: one raster may leave such a ray to the
+// march, or find its crossing from a neighbouring cell (the same crossing, its gradient
+// rounded otherwise), or, drawing the back faces, start behind the crossing and find a later
+// one. Where the two differ, the raster leaving out back faces has the march's hit.
+TEST(GroundRaster, LeavingOutBackFacesKeepsTheHits) {
+  struct Case {
+    const char* material;
+    bool down;
+  };
+  for (const Case& c : {Case{"soil", false}, Case{"sugar_beet", false}, Case{"gravel", false},
+                        Case{"sugar_beet_weeds_uneven", true}}) {
+    auto scene = materialScene(c.material);
+    Camera cam = monoCamera().scaled(320, 240);
+    if (c.down) {
+      cam = downCamera();
+      cam.width = 320;
+      cam.height = 240;
+      cam.cx = 159.5;
+      cam.cy = 119.5;
+    }
+    const SE3d T_ws = SE3d::fromYaw(0.4, {0.31, -0.17, 0.0}) * (c.down ? downMount() : monoMount());
+    GroundRasterOptions all_options, culled_options;
+    all_options.cull_back_faces = false;
+    for (GroundRasterOptions* o : {&all_options, &culled_options}) {
+      o->max_vertices_per_sample = 16.0;
+      o->max_box_samples_per_sample = 48.0;
+    }
+    constexpr int ss = 2;
+    const Rays rays = raysOf(cam, ss);
+    const Eigen::Matrix3d R = T_ws.rotation();
+    const Eigen::Vector3d o = T_ws.translation();
+    GroundRaster all(all_options), culled(culled_options);
+    all.build(*scene->ground, cam, R, o, rays.dirs.data(), rays.angle.data(), ss, scene->max_range_m);
+    culled.build(*scene->ground, cam, R, o, rays.dirs.data(), rays.angle.data(), ss, scene->max_range_m);
+    Terrain::Sampler sampler(*scene->ground);
+    long both = 0, only_one = 0, differ = 0, culled_off_march = 0;
+    for (std::size_t k = 0; k < rays.dirs.size(); ++k) {
+      if (std::isnan(rays.dirs[k].z())) continue;
+      const Eigen::Vector3d d = R * rays.dirs[k].cast<double>();
+      const double fa = static_cast<double>(rays.angle[k / (ss * ss)]) / std::sqrt(std::max(-d.z(), 1e-3));
+      Terrain::Sampler::SurfaceHit a, b;
+      const bool in_all = all.hit(k, d, fa, scene->max_range_m, &a);
+      const bool in_culled = culled.hit(k, d, fa, scene->max_range_m, &b);
+      if (in_all != in_culled) ++only_one;
+      if (!in_all || !in_culled) continue;
+      ++both;
+      if (std::memcmp(&a, &b, sizeof a) == 0) continue;
+      ++differ;
+      const Terrain::Sampler::SurfaceHit m = sampler.firstHit(o, d, 0.0, scene->max_range_m, fa);
+      if (!(std::fabs(b.t - m.t) < 1e-9 && std::fabs(b.dzdx - m.dzdx) < 1e-6 && std::fabs(b.dzdy - m.dzdy) < 1e-6))
+        ++culled_off_march;
+    }
+    std::printf("%-24s %s: %ld hits from both (%ld differ), %ld from one only, %ld of the culled off the march's\n",
+                c.material, c.down ? "down" : "tilted", both, differ, only_one, culled_off_march);
+    EXPECT_GT(both, static_cast<long>(rays.dirs.size() / 2)) << c.material;
+    EXPECT_EQ(culled_off_march, 0) << c.material;
+    // (At most 1 ray in 10,000 found by one raster only, or differing.)
+    EXPECT_LE(only_one + differ, both / 10000) << c.material;
+  }
+}
+
 TEST(GroundRaster, FlatGroundAndUnknownSamplesAreLeftToTheMarch) {
   auto flat = analyticScene(5);
   const Camera cam = downCamera().scaled(160, 120);

@@ -282,7 +282,13 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
       if (!(hi_x >= 0.f && lo_x <= static_cast<float>(W2 - 1) && hi_y >= first_y && lo_y <= last_y)) return false;
       const float area1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
       const float area2 = (cx - ax) * (dy - ay) - (cy - ay) * (dx - ax);
-      const bool ok1 = std::fabs(area1) > 1e-12f, ok2 = std::fabs(area2) > 1e-12f;
+      // A triangle is drawn where it faces the camera (with options.cull_back_faces), its
+      // corners then going round clockwise in the image (y down): the camera lies above its
+      // plane. The ray's first meeting with the triangles (a height field over the bilinear
+      // one) is where it goes below them: a triangle facing it. So only the triangles behind
+      // that one are left out, and the nearest drawn is the same.
+      const bool ok1 = options_.cull_back_faces ? area1 < -1e-12f : std::fabs(area1) > 1e-12f;
+      const bool ok2 = options_.cull_back_faces ? area2 < -1e-12f : std::fabs(area2) > 1e-12f;
       if (!ok1 && !ok2) return false;
       const float i1 = ok1 ? 1.f / area1 : 0.f, i2 = ok2 ? 1.f / area2 : 0.f;
       // The samples (at integer coordinates) the weights below may accept: a point whose

@@ -52,6 +52,14 @@ struct GroundRasterOptions {
   /// surface (what makes the first crossing lie in the cell found or after it); false: always
   /// along (i, j)-(i+1, j+1), for comparison.
   bool conservative_diagonal = true;
+  /// Leave out the triangles that face away from the camera (the far flanks of clods and
+  /// leaves). The ray's first meeting with the cells' triangles, which lie on or above the
+  /// bilinear surface, is where it passes below them, on a triangle facing the camera: the
+  /// nearest triangle drawn at a sub-sample is the same either way, but for rounding at the
+  /// triangles' shared edges (a ray then entering a cell below its surface, or finding none,
+  /// is marched). Under seed 000's tilted camera this drops a third of the large cells over
+  /// sugar beet (docs/simulator_speed_log.md); false: every triangle, for comparison.
+  bool cull_back_faces = true;
   /// A level whose vertex grid has more than this many vertices in view (in tiles whose box
   /// projects into the image) per sub-sample seeing it is left to the march. Under the
   /// downward rig a level's cells are larger than the

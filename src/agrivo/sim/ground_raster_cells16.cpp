@@ -81,6 +81,21 @@ bool GroundRaster::sixteenLanesAvailable() { return Terrain::Sampler::eightLanes
 
 namespace {
 
+// Sub-sample k takes 1 / depth w and the cell id where w is nearer than its own and its level's
+// grid is slot's: in bit operations, which the compiler keeps without a branch (a cell in
+// front is not predictable; selects on the values became two branches).
+[[gnu::always_inline]] inline void depthTest(float* depth, std::int32_t* cell, const std::uint8_t* level,
+                                             std::size_t k, float w, std::int32_t id, std::uint8_t slot) {
+  const float old = depth[k];
+  const std::int32_t take = -static_cast<std::int32_t>((w > old) & (level[k] == slot));
+  std::int32_t w_bits, old_bits;
+  std::memcpy(&w_bits, &w, sizeof w_bits);
+  std::memcpy(&old_bits, &old, sizeof old_bits);
+  const std::int32_t bits = (w_bits & take) | (old_bits & ~take);
+  std::memcpy(depth + k, &bits, sizeof bits);
+  cell[k] = (id & take) | (cell[k] & ~take);
+}
+
 // drawCellSpans (raster_cells.h) with each line's sub-samples sixteen at a time: the weights at
 // each (a + u su, as drawCellSpans computes them), insideCell's test (pqr first) and 1 / depth
 // in the lanes, without its branches; the depth test and the stores lane by lane, in u's
@@ -109,11 +124,7 @@ void drawCellSpans16(const CellSetup& c, const std::size_t* row_index, const std
         const int l = __builtin_ctz(inside);
         const int u = u0 + l;
         const std::size_t k = s.by_rows ? line + col_index[c.x0 + u] : row_index[c.y0 + u] + line;
-        // (Without a branch, as drawCells16's small cells.)
-        const float wl = w[l], old = depth[k];
-        const bool front = (wl > old) & (level[k] == slot);
-        depth[k] = front ? wl : old;
-        cell[k] = front ? c.id : cell[k];
+        depthTest(depth, cell, level, k, w[l], c.id, slot);
       }
     }
   }
@@ -150,10 +161,7 @@ void drawBox16(const CellSetup& c, const std::size_t* row_index, const std::size
   for (unsigned inside = laneBits((in1 | in2) & in_box); inside != 0; inside &= inside - 1) {
     const int l = __builtin_ctz(inside);
     const std::size_t k = row_index[c.y0 + (l >> 2)] + col_index[c.x0 + (l & 3)];
-    const float wl = w[l], old = depth[k];
-    const bool front = (wl > old) & (level[k] == slot);
-    depth[k] = front ? wl : old;
-    cell[k] = front ? c.id : cell[k];
+    depthTest(depth, cell, level, k, w[l], c.id, slot);
   }
 }
 
@@ -180,7 +188,8 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, const std:
     along_ac = __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   }
   CellLanes<F16, J16> c;
-  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, g.y_first, g.y_end, &c))
+  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, g.y_first, g.y_end,
+                      options_.cull_back_faces, &c))
     return;
   const J16 draw = c.draw, x0 = c.x0, x1 = c.x1, y0 = c.y0, y1 = c.y1;
   const F16 r1a = c.r1a, r1b = c.r1b, r2a = c.r2a, r2d = c.r2d, s1a = c.s1a, s1b = c.s1b, s2a = c.s2a,
@@ -231,12 +240,7 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, const std:
     for (; at != 0; at &= at - 1) {
       const int p = __builtin_ctz(at);
       const std::size_t k = row_index[static_cast<std::size_t>(y + (p >> 1))] + col_index[static_cast<std::size_t>(x + (p & 1))];
-      const float w = w_at[p][l];
-      // (Without a branch: whether a cell is in front is not predictable.)
-      const float old = depth[k];
-      const bool front = (w > old) & (levels[k] == slot);
-      depth[k] = front ? w : old;
-      cell[k] = front ? id : cell[k];
+      depthTest(depth, cell, levels, k, w_at[p][l], id, slot);
     }
   }
 }

@@ -71,7 +71,8 @@ unsigned GroundRaster::setUpCells(const Grid& g, int ai, int aj, int W2,
     }
   }
   CellLanes<F8, J8> c;
-  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, g.y_first, g.y_end, &c))
+  if (!setUpCellLanes(pu_.data(), pv_.data(), pw_.data(), q00, nj, along_ac, W2, g.y_first, g.y_end,
+                      options_.cull_back_faces, &c))
     return 0;
   const int drawn = laneBits(c.draw);
   for (int l = 0; l < 8; ++l)

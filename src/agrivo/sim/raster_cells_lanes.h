@@ -32,11 +32,11 @@ inline F loadLanes(const float* p) {
 
 /// The cells whose corners (i, j) lie at pu[q00 + l], (i + 1, j) at q00 + nj + l, (i + 1, j + 1)
 /// and (i, j + 1) after them, each split along ac where along_ac (else along bd), set up for
-/// drawing into sub-sample columns [0, W2) and rows [Y0, H2); false: none of them covers a
-/// sub-sample there.
+/// drawing into sub-sample columns [0, W2) and rows [Y0, H2), their back-facing triangles
+/// left out where cull_back (as build()'s setUp); false: none of them covers a sub-sample there.
 template <class F, class J>
 inline bool setUpCellLanes(const float* pu, const float* pv, const float* pw, std::size_t q00, std::size_t nj,
-                           J along_ac, int W2, int Y0, int H2, CellLanes<F, J>* c) {
+                           J along_ac, int W2, int Y0, int H2, bool cull_back, CellLanes<F, J>* c) {
   auto corners = [&](const float* v, F* p, F* q, F* r, F* s) {
     const F v00 = loadLanes<F>(v + q00), v10 = loadLanes<F>(v + q00 + nj);
     const F v11 = loadLanes<F>(v + q00 + nj + 1), v01 = loadLanes<F>(v + q00 + 1);
@@ -58,7 +58,9 @@ inline bool setUpCellLanes(const float* pu, const float* pv, const float* pw, st
   const F area1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
   const F area2 = (cx - ax) * (dy - ay) - (cy - ay) * (dx - ax);
   const J abs_mask = J{} + 0x7FFFFFFF;
-  const J ok1 = (F)((J)area1 & abs_mask) > F{} + 1e-12f, ok2 = (F)((J)area2 & abs_mask) > F{} + 1e-12f;
+  const F min_area = F{} + 1e-12f;
+  const J ok1 = cull_back ? (area1 < -min_area) : ((F)((J)area1 & abs_mask) > min_area);
+  const J ok2 = cull_back ? (area2 < -min_area) : ((F)((J)area2 & abs_mask) > min_area);
   draw &= ok1 | ok2;
   const F pad_x = (F{} + 1e-3f) * (one + (hi_x - lo_x)), pad_y = (F{} + 1e-3f) * (one + (hi_y - lo_y));
   const F lx_raw = lo_x - pad_x, ly_raw = lo_y - pad_y;
