@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "agrivo/sim/ground_raster.h"
@@ -163,6 +164,46 @@ TEST(GroundRaster, FramesAreTheMarchsButForAFewPixels) {
   const int changed = cv::countNonZero(diff > 1e-6);
   EXPECT_LE(changed, 3) << changed << " pixels differ";
   EXPECT_EQ(cv::norm(a, c, cv::NORM_INF), 0.0);
+}
+
+// The far field of seed 000's tilted camera at full resolution, where the raster draws coarse
+// levels (sugar beet's by default, soil's with a lower GroundRasterOptions::min_fraction): no
+// hit differs from the march's. A grid covers the ground its level's sparse rays see; a ray
+// between them, near the edge of its level's rows, may enter the relief outside its grid and
+// cross an undrawn cell there first, and hit() then leaves it to the march. Without that
+// check, 17 rays over soil crossed a clod behind the march's crossing (none over sugar beet
+// in this view).
+TEST(GroundRaster, ARayEnteringTheReliefOutsideItsGridIsMarched) {
+  for (const char* material : {"soil", "sugar_beet"}) {
+    auto scene = materialScene(material);
+    const Camera cam = monoCamera();
+    const SE3d T_ws = monoMount();
+    constexpr int ss = 2;
+    const Rays rays = raysOf(cam, ss);
+    GroundRasterOptions options;
+    if (std::string(material) == "soil") options.min_fraction = 0.02;
+    GroundRaster raster(options);
+    const Eigen::Matrix3d R = T_ws.rotation();
+    const Eigen::Vector3d o = T_ws.translation();
+    raster.build(*scene->ground, cam, R, o, rays.dirs.data(), rays.angle.data(), ss, scene->max_range_m);
+    ASSERT_GE(raster.levelsDrawn(), 7u) << material;  // (levels 0 .. 6 and more: the far field's too)
+    Terrain::Sampler sampler(*scene->ground);
+    long covered = 0, differ = 0;
+    // The upper half of the image: the far field and its coarse levels.
+    for (std::size_t k = 0; k < rays.dirs.size() / 2; ++k) {
+      if (std::isnan(rays.dirs[k].z())) continue;
+      const Eigen::Vector3d d = R * rays.dirs[k].cast<double>();
+      const double fa = static_cast<double>(rays.angle[k / (ss * ss)]) / std::sqrt(std::max(-d.z(), 1e-3));
+      Terrain::Sampler::SurfaceHit h;
+      if (!raster.hit(k, d, fa, scene->max_range_m, &h)) continue;
+      ++covered;
+      const Terrain::Sampler::SurfaceHit m = sampler.firstHit(o, d, 0.0, scene->max_range_m, fa);
+      if (!(std::fabs(h.t - m.t) < 1e-9 && std::fabs(h.dzdx - m.dzdx) < 1e-6 && std::fabs(h.dzdy - m.dzdy) < 1e-6))
+        ++differ;
+    }
+    EXPECT_GT(covered, static_cast<long>(rays.dirs.size() / 4)) << material;
+    EXPECT_EQ(differ, 0) << material;
+  }
 }
 
 // build() with its cells set up sixteen at a time (AVX-512) or eight (AVX2), where the CPU

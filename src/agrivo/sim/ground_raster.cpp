@@ -19,6 +19,7 @@ constexpr std::int64_t kMaxSide = 1 << 15;  // vertices along a grid's side (a c
 struct Box {
   double xmin = kInf, xmax = -kInf, ymin = kInf, ymax = -kInf;
   long samples = 0;
+  double cells = 0.0;  // the relief's cells its rays would march through, summed
   void add(double x, double y) {
     xmin = std::min(xmin, x);
     xmax = std::max(xmax, x);
@@ -75,6 +76,8 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
       const int l = static_cast<int>(sampler.levelFor((level_h_ - oz) * inv_dz * fa));
       Box& b = boxes[static_cast<std::size_t>(l)];
       b.samples += kSparse * kSparse;
+      // (Its path through the relief's height range, in the level's texels.)
+      b.cells += (t_bot - t_top) * std::hypot(d.x(), d.y()) * inv_texel0_ / std::ldexp(1.0, l);
       b.add(o_w.x() + t_top * d.x(), o_w.y() + t_top * d.y());
       b.add(o_w.x() + t_bot * d.x(), o_w.y() + t_bot * d.y());
     }
@@ -88,7 +91,11 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   std::size_t total = 0;
   for (int l = 0; l < levels; ++l) {
     const Box& b = boxes[static_cast<std::size_t>(l)];
-    if (static_cast<double>(b.samples) < options_.min_fraction * static_cast<double>(count) || b.samples == 0) continue;
+    if (b.samples == 0) continue;
+    // Few rays ask for it: left to the march, unless marching them would be long.
+    const double per_ray = b.cells * (kSparse * kSparse) / static_cast<double>(b.samples);
+    const double min_fraction = per_ray > options_.long_march_cells ? options_.min_fraction_long : options_.min_fraction;
+    if (static_cast<double>(b.samples) < min_fraction * static_cast<double>(count)) continue;
     Grid g;
     g.level = l;
     g.texel = terrain.finestTexel() * std::ldexp(1.0, l);
@@ -517,6 +524,14 @@ inline bool GroundRaster::hitOne(std::size_t k, const Eigen::Vector3d& d, double
   const double du = d.x() * g.inv_texel, dw = d.y() * g.inv_texel;
   // The ray in the grid's coordinates (vertex (i0, j0) at 0): g(t) = (gx + t du, gy + t dw).
   const double gx = g.gx, gy = g.gy;
+  // The ray's relief up to the cell found lies in the grid, whose cells alone were drawn,
+  // where it enters the relief within it (the grid is convex). A ray near the edge of the
+  // ground its level's sparse rays saw (build(), step 1) may enter outside, and cross a cell
+  // there that was not drawn: march it.
+  const double enter_u = gx + t_top * du, enter_w = gy + t_top * dw;
+  if (!(enter_u >= 0.0 && enter_w >= 0.0 && enter_u <= static_cast<double>(g.ni - 1) &&
+        enter_w <= static_cast<double>(g.nj - 1)))
+    return false;
   // Where the ray enters and leaves the cell's column along each axis (a 2D DDA, walked
   // forward below).
   const int sx = du > 0.0 ? 1 : -1, sy = dw > 0.0 ? 1 : -1;

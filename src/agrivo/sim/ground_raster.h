@@ -72,6 +72,14 @@ struct GroundRasterOptions {
   /// march: drawing one has a cost per frame besides its cells (its buffers, every ray's
   /// lookup), which a few rays do not repay.
   double min_fraction = 0.05;
+  /// ... or fewer than min_fraction_long where marching each of its rays through the relief's
+  /// height range would cross more than long_march_cells of its cells on average (estimated
+  /// from step 1's sparse rays): there the march costs many times what drawing costs. Seed
+  /// 000's far field over sugar beet (its 86 mm of leaves): 27-45 cells at levels 5-7, each
+  /// asked for by 1.4-4 % of the sub-samples; over soil 8-13, sand 3-5, gravel 2-3, where
+  /// drawing those levels too took longer than marching them (docs/simulator_speed_log.md).
+  double min_fraction_long = 0.01;
+  double long_march_cells = 20.0;
   /// A level whose cells' boxes in the image hold more sub-samples than this for each
   /// sub-sample asking for the level (estimated from every 8th row of cells) is left to the
   /// march: its cells overlap many times over, and drawing them all costs more than marching

@@ -105,6 +105,9 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
       const D r_level = (V::splat(level_h_) - oz) * inv_dz * fa * inv_texel0_;
       live &= (r_level >= r_lo) & (r_level < r_hi);
       const D du = dx * inv_texel, dw = dy * inv_texel;
+      // (Entering the relief within the grid.)
+      const D enter_u = gx + t_top * du, enter_w = gy + t_top * dw;
+      live &= (enter_u >= zero) & (enter_w >= zero) & (enter_u <= gni - one) & (enter_w <= gnj - one);
       const I pos_x = du > zero, pos_y = dw > zero;
       const D sx = pos_x ? one : -one, sy = pos_y ? one : -one;
       const I has_x = du != zero, has_y = dw != zero;
