@@ -36,7 +36,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   const int W = camera.width, H = camera.height, nss = ss * ss;
   const std::size_t count = static_cast<std::size_t>(W) * H * nss;
   grids_.clear();
-  depth_.clear();
+  nearest_.clear();
   o_ = o_w;
   max_h_ = terrain.maxHeight();
   inv_texel0_ = 1.0 / terrain.finestTexel();
@@ -121,8 +121,6 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     grids_.push_back(g);
   }
   if (grids_.empty()) return;
-  // (cell_ is read only where depth_ says a cell was drawn: it needs no clearing.)
-  cell_.resize(count);
   heights_.resize(total);
   pu_.resize(total);
   pv_.resize(total);
@@ -251,12 +249,12 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
     grids_[kept++] = g;
   }
   grids_.resize(kept);
-  if (grids_.empty()) return;  // (depth_ is empty: no sub-sample has a cell)
+  if (grids_.empty()) return;  // (nearest_ is empty: no sub-sample has a cell)
   setSampleGrids(terrain, R_ws, rays, pixel_angle, W, ss, count, footprint_scale);
 
   // 3. The cells, two triangles each, into the sub-samples of their level (nearest wins). A
   // depth of 0 is no cell (1 / depth is positive in front of the camera).
-  depth_.assign(count, 0.f);
+  nearest_.assign(count, NearestCell{});
   std::vector<std::size_t> col_index(static_cast<std::size_t>(W2)), row_index(static_cast<std::size_t>(H2));
   for (int x = 0; x < W2; ++x)
     col_index[static_cast<std::size_t>(x)] = static_cast<std::size_t>((x / ss) * nss + x % ss);
@@ -355,12 +353,12 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
         if (eight && aj + 8 < g.nj) {
           const unsigned drawn = setUpCells(g, ai, aj, W2, cs);
           for (int l = 0; l < 8; ++l)
-            if (drawn >> l & 1u) drawCell(cs[l], row_index.data(), col_index.data(), depth_.data(), cell_.data(), levels_drawn, slot);
+            if (drawn >> l & 1u) drawCell(cs[l], row_index.data(), col_index.data(), nearest_.data(), levels_drawn, slot);
           aj += 8;
           continue;
         }
         if (setUp(ai, aj, &cs[0]))
-          drawCell(cs[0], row_index.data(), col_index.data(), depth_.data(), cell_.data(), levels_drawn, slot);
+          drawCell(cs[0], row_index.data(), col_index.data(), nearest_.data(), levels_drawn, slot);
         ++aj;
       }
   }
@@ -419,8 +417,34 @@ void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d&
     }
     row_levels_[static_cast<std::size_t>(v)] = {lo, hi};
   }
+  // The pixel rows whose every sub-sample takes one grid (kNoGrid: none, or several).
+  row_grid_.resize(static_cast<std::size_t>(H));
+  for (int v = 0; v < H; ++v) {
+    const std::uint8_t* row = level_.data() + static_cast<std::size_t>(v) * per_row;
+    unsigned differ = 0;
+    for (std::size_t i = 0; i < per_row; ++i) differ |= static_cast<unsigned>(row[i] ^ row[0]);
+    row_grid_[static_cast<std::size_t>(v)] = differ == 0 ? row[0] : kNoGrid;
+  }
   // Each grid's sub-sample rows: those of the pixel rows whose levels span its level.
-  for (Grid& g : grids_) {
+  for (std::size_t gi = 0; gi < grids_.size(); ++gi) {
+    Grid& g = grids_[gi];
+    // (Its longest run of rows that are its own.)
+    int best_first = 0, best_end = 0;
+    for (int v = 0; v < H;) {
+      if (row_grid_[static_cast<std::size_t>(v)] != gi) {
+        ++v;
+        continue;
+      }
+      int end = v;
+      while (end < H && row_grid_[static_cast<std::size_t>(end)] == gi) ++end;
+      if (end - v > best_end - best_first) {
+        best_first = v;
+        best_end = end;
+      }
+      v = end;
+    }
+    g.pure_first = best_first * ss;
+    g.pure_end = best_end * ss;
     int first = H, end = 0;
     for (int v = 0; v < H; ++v)
       if (row_levels_[static_cast<std::size_t>(v)].first <= g.level &&
@@ -461,17 +485,18 @@ double GroundRaster::boxSamples(const Grid& g, int W2, int H2) const {
 }
 
 bool GroundRaster::sameCells(const GroundRaster& other) const {
-  if (depth_.size() != other.depth_.size() || grids_.size() != other.grids_.size()) return false;
-  for (std::size_t k = 0; k < depth_.size(); ++k) {
-    if (depth_[k] != other.depth_[k]) return false;
-    if (!(depth_[k] > 0.f)) continue;
-    if (cell_[k] != other.cell_[k] || (grids_.size() > 1 && level_[k] != other.level_[k])) return false;
+  if (nearest_.size() != other.nearest_.size() || grids_.size() != other.grids_.size()) return false;
+  for (std::size_t k = 0; k < nearest_.size(); ++k) {
+    if (nearest_[k].w != other.nearest_[k].w) return false;
+    if (!(nearest_[k].w > 0.f)) continue;
+    if (nearest_[k].id != other.nearest_[k].id || (grids_.size() > 1 && level_[k] != other.level_[k])) return false;
   }
   return true;
 }
 
 std::size_t GroundRaster::covered() const {
-  return static_cast<std::size_t>(std::count_if(depth_.begin(), depth_.end(), [](float w) { return w > 0.f; }));
+  return static_cast<std::size_t>(
+      std::count_if(nearest_.begin(), nearest_.end(), [](const NearestCell& c) { return c.w > 0.f; }));
 }
 
 bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint_angle, double t_end,
@@ -507,7 +532,7 @@ int GroundRaster::hitEach(const std::size_t* samples, const Eigen::Vector3d* dir
 inline bool GroundRaster::hitOne(std::size_t k, const Eigen::Vector3d& d, double footprint_angle,
                                  Terrain::Sampler::SurfaceHit* out) const {
   if (!hasCell(k)) return false;
-  const std::int32_t id = cell_[k];
+  const std::int32_t id = nearest_[k].id;
   const Grid& g = grids_[level_[k]];
   std::int64_t ai = id >> 16, aj = id & 0xFFFF;
   const double oz = o_.z(), dz = d.z();

@@ -47,6 +47,14 @@ namespace agrivo::sim {
 
 struct CellSetup;  // raster_cells.h
 
+/// A sub-sample's nearest cell drawn (GroundRaster::build): its 1 / depth (0: none yet) and its
+/// id, (i << 16) | j in its level's grid, side by side, so that a depth test reads one cache
+/// line for both.
+struct NearestCell {
+  float w = 0.f;
+  std::int32_t id = 0;
+};
+
 struct GroundRasterOptions {
   /// Split each cell along the diagonal that keeps its two triangles on or above its bilinear
   /// surface (what makes the first crossing lie in the cell found or after it); false: always
@@ -153,7 +161,7 @@ class GroundRaster {
     return {g.level, g.ni, g.nj, g.samples, g.y_first, g.y_end};
   }
   /// Whether build() found a cell for sub-sample k (hit() may still leave it to the march).
-  bool hasCell(std::size_t k) const { return k < depth_.size() && depth_[k] > 0.f; }
+  bool hasCell(std::size_t k) const { return k < nearest_.size() && nearest_[k].w > 0.f; }
   /// Whether another build found the same cell, at the same depth, for every sub-sample (for
   /// tests).
   bool sameCells(const GroundRaster& other) const;
@@ -170,6 +178,9 @@ class GroundRaster {
     double samples = 0.0;           // sub-samples asking for it (step 1's estimate)
     int y_first = 0, y_end = 0;     // the sub-sample rows [y_first, y_end) holding those, within
                                     // the frame (setSampleGrids): its cells are drawn there only
+    int pure_first = 0, pure_end = 0;  // the longest run of sub-sample rows whose every sub-sample
+                                       // is this grid's (setSampleGrids): drawCells16 reads no
+                                       // level there
   };
   /// What setSampleGrids finds each sub-sample's level from: c, the camera's height above the
   /// relief's middle times the footprint's scale over the finest texel; the world z row of
@@ -233,12 +244,13 @@ class GroundRaster {
   std::vector<Grid> grids_;
   std::vector<float> heights_;        // every grid's vertex heights, x-major (i * nj + j)
   std::vector<float> pu_, pv_, pw_;   // projected vertices: sub-sample coordinates, 1 / depth
-  std::vector<float> depth_;          // per sub-sample: 1 / depth of the nearest cell drawn, or 0
-                                      // (none; empty: no grid drawn)
-  std::vector<std::int32_t> cell_;    // per sub-sample with a cell: its cell (i << 16) | j in
-                                      // its level's grid
+  std::vector<NearestCell> nearest_;  // per sub-sample: 1 / depth of the nearest cell drawn (0:
+                                      // none; empty: no grid drawn) and that cell, (i << 16) | j
+                                      // in its level's grid
   std::vector<std::pair<int, int>> row_levels_;  // per pixel row, its sub-samples' lowest and
                                                  // highest level (setSampleGrids)
+  std::vector<std::uint8_t> row_grid_;  // per pixel row, the grid all its sub-samples take, or
+                                       // kNoGrid (setSampleGrids)
   std::vector<std::uint8_t> level_;   // per sub-sample: the grid in grids_ of its ray's level
                                       // (kNoGrid: none drawn), whose cells alone it takes
   Eigen::Vector3d o_ = Eigen::Vector3d::Zero();

@@ -84,24 +84,27 @@ namespace {
 // Sub-sample k takes 1 / depth w and the cell id where w is nearer than its own and its level's
 // grid is slot's: in bit operations, which the compiler keeps without a branch (a cell in
 // front is not predictable; selects on the values became two branches).
-[[gnu::always_inline]] inline void depthTest(float* depth, std::int32_t* cell, const std::uint8_t* level,
-                                             std::size_t k, float w, std::int32_t id, std::uint8_t slot) {
-  const float old = depth[k];
-  const std::int32_t take = -static_cast<std::int32_t>((w > old) & (level[k] == slot));
+// level == nullptr: every sub-sample drawn into is slot's (Grid::pure_first, pure_end), and
+// its level is not read.
+[[gnu::always_inline]] inline void depthTest(NearestCell* nearest, const std::uint8_t* level, std::size_t k, float w,
+                                             std::int32_t id, std::uint8_t slot) {
+  const float old = nearest[k].w;
+  const bool mine = level == nullptr || level[k] == slot;
+  const std::int32_t take = -static_cast<std::int32_t>((w > old) & mine);
   std::int32_t w_bits, old_bits;
   std::memcpy(&w_bits, &w, sizeof w_bits);
   std::memcpy(&old_bits, &old, sizeof old_bits);
   const std::int32_t bits = (w_bits & take) | (old_bits & ~take);
-  std::memcpy(depth + k, &bits, sizeof bits);
-  cell[k] = (id & take) | (cell[k] & ~take);
+  std::memcpy(&nearest[k].w, &bits, sizeof bits);
+  nearest[k].id = (id & take) | (nearest[k].id & ~take);
 }
 
 // drawCellSpans (raster_cells.h) with each line's sub-samples sixteen at a time: the weights at
 // each (a + u su, as drawCellSpans computes them), insideCell's test (pqr first) and 1 / depth
 // in the lanes, without its branches; the depth test and the stores lane by lane, in u's
 // order. So the same depths and cells.
-void drawCellSpans16(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index, float* depth,
-                     std::int32_t* cell, const std::uint8_t* level, std::uint8_t slot) {
+void drawCellSpans16(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index, NearestCell* nearest,
+                     const std::uint8_t* level, std::uint8_t slot) {
   const SpanLines s(c);
   const F16 lane = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
   const F16 edge = splat16(kRasterEdge), one = splat16(1.f);
@@ -124,7 +127,7 @@ void drawCellSpans16(const CellSetup& c, const std::size_t* row_index, const std
         const int l = __builtin_ctz(inside);
         const int u = u0 + l;
         const std::size_t k = s.by_rows ? line + col_index[c.x0 + u] : row_index[c.y0 + u] + line;
-        depthTest(depth, cell, level, k, w[l], c.id, slot);
+        depthTest(nearest, level, k, w[l], c.id, slot);
       }
     }
   }
@@ -135,8 +138,8 @@ void drawCellSpans16(const CellSetup& c, const std::size_t* row_index, const std
 // steps along y, then along the row by the steps along x), insideCell's test and 1 / depth;
 // the depth test and the stores lane by lane in drawCell's order (row by row). So the same
 // depths and cells as drawCell.
-void drawBox16(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index, float* depth,
-               std::int32_t* cell, const std::uint8_t* level, std::uint8_t slot) {
+void drawBox16(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index, NearestCell* nearest,
+               const std::uint8_t* level, std::uint8_t slot) {
   // Each weight at the 4 x 4 sub-samples from (x0, y0), lane 4 y + x.
   auto weights = [](float r, float t, float step) {
     const float r1 = r + t, r2 = r1 + t, r3 = r2 + t;
@@ -161,7 +164,7 @@ void drawBox16(const CellSetup& c, const std::size_t* row_index, const std::size
   for (unsigned inside = laneBits((in1 | in2) & in_box); inside != 0; inside &= inside - 1) {
     const int l = __builtin_ctz(inside);
     const std::size_t k = row_index[c.y0 + (l >> 2)] + col_index[c.x0 + (l & 3)];
-    depthTest(depth, cell, level, k, w[l], c.id, slot);
+    depthTest(nearest, level, k, w[l], c.id, slot);
   }
 }
 
@@ -221,8 +224,13 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, const std:
     }
   }
   const unsigned big = laneBits(draw & ~small);
-  float* depth = depth_.data();
-  std::int32_t* cell = cell_.data();
+  // Whether all the boxes lie in rows whose every sub-sample is this grid's: then no level is
+  // read (most of a grid's rows; a level's first and last rows share their pixels with the
+  // next level's, or the sky's).
+  // (y0 - pure_first and pure_end - 1 - y1 both >= 0 in every lane drawn: their OR's sign.)
+  const J16 outside = draw & ((y0 - g.pure_first) | (g.pure_end - 1 - y1));
+  if (laneBits(outside) == 0) levels = nullptr;
+  NearestCell* nearest = nearest_.data();
   // Lane by lane, in the cells' order: the depth test and the stores.
   for (unsigned todo = big | take[0] | take[1] | take[2] | take[3]; todo != 0; todo &= todo - 1) {
     const int l = __builtin_ctz(todo);
@@ -230,9 +238,9 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, const std:
     if (big >> l & 1u) {
       const CellSetup cs = cellOfLane(c, l, id);
       if (cs.x1 - cs.x0 >= kSpanWidth || cs.y1 - cs.y0 >= kSpanWidth)
-        drawCellSpans16(cs, row_index, col_index, depth, cell, levels, slot);
+        drawCellSpans16(cs, row_index, col_index, nearest, levels, slot);
       else
-        drawBox16(cs, row_index, col_index, depth, cell, levels, slot);
+        drawBox16(cs, row_index, col_index, nearest, levels, slot);
       continue;
     }
     const int x = x0[l], y = y0[l];
@@ -240,7 +248,7 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, const std:
     for (; at != 0; at &= at - 1) {
       const int p = __builtin_ctz(at);
       const std::size_t k = row_index[static_cast<std::size_t>(y + (p >> 1))] + col_index[static_cast<std::size_t>(x + (p & 1))];
-      depthTest(depth, cell, levels, k, w_at[p][l], id, slot);
+      depthTest(nearest, levels, k, w_at[p][l], id, slot);
     }
   }
 }

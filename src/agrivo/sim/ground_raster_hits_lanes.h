@@ -60,7 +60,7 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
         std::memcpy(&fa, footprint_angles + k0, sizeof fa);
         std::memcpy(&t_end, t_ends + k0, sizeof t_end);
         J id;
-        std::memcpy(&id, cell_.data() + s0, sizeof id);
+        for (int l = 0; l < L; ++l) id[l] = nearest_[s0 + static_cast<std::size_t>(l)].id;
         ai = __builtin_convertvector(id >> 16, D);
         aj = __builtin_convertvector(id & 0xFFFF, D);
         const Grid& g = grids_[slot];
@@ -76,7 +76,7 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
         for (int l = 0; l < L; ++l) {
           const int k = base + cand[c + (l < lanes ? l : 0)];
           const std::size_t smp = samples[k];
-          const std::int32_t id = cell_[smp];
+          const std::int32_t id = nearest_[smp].id;
           const Grid& g = grids_[level_[smp]];
           dx[l] = dirs[k].x();
           dy[l] = dirs[k].y();

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <limits>
 
+#include "agrivo/sim/ground_raster.h"  // NearestCell
+
 namespace agrivo::sim {
 
 /// A cell ready to draw: the sub-samples of its box [x0, x1] x [y0, y1] (x, y: sub-sample
@@ -113,7 +115,7 @@ struct SpanLines {
 /// tolerance, kRasterEdge, is far above their rounding, so a sub-sample inside a triangle is
 /// taken either way.)
 inline void drawCellSpans(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index,
-                          float* depth, std::int32_t* cell, const std::uint8_t* level, std::uint8_t slot) {
+                          NearestCell* nearest, const std::uint8_t* level, std::uint8_t slot) {
   const SpanLines s(c);
   for (int v = 0; v <= s.v1; ++v) {
     float a1, b1, a2, d2;
@@ -126,21 +128,20 @@ inline void drawCellSpans(const CellSetup& c, const std::size_t* row_index, cons
       if (!insideCell(c, l1a, l1b, l2a, l2d, &w)) continue;
       const std::size_t k =
           s.by_rows ? row_index[c.y0 + v] + col_index[c.x0 + u] : row_index[c.y0 + u] + col_index[c.x0 + v];
-      if (!(w > depth[k]) || level[k] != slot) continue;
-      depth[k] = w;
-      cell[k] = c.id;
+      if (!(w > nearest[k].w) || level[k] != slot) continue;
+      nearest[k] = {w, c.id};
     }
   }
 }
 
 /// Draws the cell: each sub-sample of its box inside one of its triangles whose interpolated
-/// 1 / depth exceeds depth[k] takes it, and the cell's id (and, with several grids, its grid's
+/// 1 / depth exceeds nearest[k]'s takes it, and the cell's id (and, with several grids, its grid's
 /// slot). row_index[y] + col_index[x] is sub-sample (x, y)'s index k. A box wider or taller
 /// than kSpanWidth goes to drawCellSpans.
 inline void drawCell(const CellSetup& c, const std::size_t* row_index, const std::size_t* col_index,
-                     float* depth, std::int32_t* cell, const std::uint8_t* level, std::uint8_t slot) {
+                     NearestCell* nearest, const std::uint8_t* level, std::uint8_t slot) {
   if (c.x1 - c.x0 >= kSpanWidth || c.y1 - c.y0 >= kSpanWidth) {
-    drawCellSpans(c, row_index, col_index, depth, cell, level, slot);
+    drawCellSpans(c, row_index, col_index, nearest, level, slot);
     return;
   }
   float r1a = c.r1a, r1b = c.r1b, r2a = c.r2a, r2d = c.r2d;
@@ -151,9 +152,8 @@ inline void drawCell(const CellSetup& c, const std::size_t* row_index, const std
       float w;
       if (!insideCell(c, l1a, l1b, l2a, l2d, &w)) continue;
       const std::size_t k = row + col_index[x];
-      if (!(w > depth[k]) || level[k] != slot) continue;
-      depth[k] = w;
-      cell[k] = c.id;
+      if (!(w > nearest[k].w) || level[k] != slot) continue;
+      nearest[k] = {w, c.id};
     }
   }
 }
