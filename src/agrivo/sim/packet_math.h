@@ -179,7 +179,8 @@ inline D firstBilinearRoots(D f0, D f1, D f2, const RootBracketOf<D>& bracket) {
   // std::clamp(best, 0, hi)
   const D clamped = best < zero ? zero : (hi < best ? hi : best);
   D tau = quadratic & (best < V::splat(kInf)) ? clamped : minus_one;
-  tau = tau >= zero ? tau : f0 * hi / (f0 - f_hi);
+  // (The secant's division only where a lane that crosses takes it: mostly none does.)
+  if (V::any((tau < zero) & ~none)) tau = tau >= zero ? tau : f0 * hi / (f0 - f_hi);
   return none ? minus_one : tau;
 }
 
