@@ -5,6 +5,7 @@
 #include <cstring>
 #include <iterator>
 #include <limits>
+#include <type_traits>
 
 #include "agrivo/sim/bilinear_root.h"
 #include "agrivo/sim/raster_cells.h"
@@ -77,7 +78,8 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
       Box& b = boxes[static_cast<std::size_t>(l)];
       b.samples += kSparse * kSparse;
       // (Its path through the relief's height range, in the level's texels.)
-      b.cells += (t_bot - t_top) * std::hypot(d.x(), d.y()) * inv_texel0_ / std::ldexp(1.0, l);
+      b.cells += (t_bot - t_top) * std::sqrt(d.x() * d.x() + d.y() * d.y()) * inv_texel0_ /
+                 static_cast<double>(std::int64_t{1} << l);
       b.add(o_w.x() + t_top * d.x(), o_w.y() + t_top * d.y());
       b.add(o_w.x() + t_bot * d.x(), o_w.y() + t_bot * d.y());
     }
@@ -254,7 +256,9 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
 
   // 3. The cells, two triangles each, into the sub-samples of their level (nearest wins). A
   // depth of 0 is no cell (1 / depth is positive in front of the camera).
-  nearest_.assign(count, NearestCell{});
+  // (Emptied above: every sub-sample's {0, 0}, a trivial type's zero fill.)
+  static_assert(std::is_trivial_v<NearestCell>);
+  nearest_.resize(count);
   std::vector<std::size_t> col_index(static_cast<std::size_t>(W2)), row_index(static_cast<std::size_t>(H2));
   for (int x = 0; x < W2; ++x)
     col_index[static_cast<std::size_t>(x)] = static_cast<std::size_t>((x / ss) * nss + x % ss);
@@ -421,8 +425,9 @@ void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d&
   row_grid_.resize(static_cast<std::size_t>(H));
   for (int v = 0; v < H; ++v) {
     const std::uint8_t* row = level_.data() + static_cast<std::size_t>(v) * per_row;
-    unsigned differ = 0;
-    for (std::size_t i = 0; i < per_row; ++i) differ |= static_cast<unsigned>(row[i] ^ row[0]);
+    const std::uint8_t first = row[0];
+    std::uint8_t differ = 0;  // (in bytes: the loop goes to vector operations)
+    for (std::size_t i = 0; i < per_row; ++i) differ = static_cast<std::uint8_t>(differ | (row[i] ^ first));
     row_grid_[static_cast<std::size_t>(v)] = differ == 0 ? row[0] : kNoGrid;
   }
   // Each grid's sub-sample rows: those of the pixel rows whose levels span its level.

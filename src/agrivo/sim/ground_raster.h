@@ -9,13 +9,15 @@
 //  1. Which mip levels to draw, and where: the march crosses each ray's relief at one level,
 //     its footprint's at the relief's middle height. From a sparse subset of the rays, the
 //     ground each level's rays see (from where they enter the terrain's height range to where
-//     they leave it) is boxed. A level is drawn unless its grid holds more than
+//     they leave it) is boxed. A level is drawn unless few sub-samples ask for it
+//     (options.min_fraction, min_fraction_long), or its grid holds more than
 //     options.max_vertices_per_sample vertices in view for each sub-sample asking for it.
 //  2. Its grid vertices over that box are projected with the camera model (tiles whose box
 //     falls outside the image are skipped); every sub-sample's level is found (in floats); and
-//     each bilinear cell is drawn as two triangles into the sub-samples of its own level with a
-//     depth test (on 1 / depth, interpolated affinely in the image), over the rows holding
-//     them, unless the boxes of its cells would hold many times the sub-samples asking for it
+//     each bilinear cell is drawn as two triangles (those facing the camera) into the
+//     sub-samples of its own level with a depth test (on 1 / depth, interpolated affinely in
+//     the image), over the rows holding them, unless the boxes of its cells would hold many
+//     times the sub-samples asking for it
 //     (options.max_box_samples_per_sample: blades of grass seen from the side, which the march
 //     crosses more cheaply). Each cell is split along the diagonal that keeps both triangles on
 //     or above its bilinear surface, so a ray meets some cell's triangles before it meets any
@@ -24,8 +26,9 @@
 //     one after it.
 //  3. hit(): the ray's first crossing, walking forward from that cell over the cells it
 //     crosses (the same quadratic per cell as the march), where the ray's level (checked in
-//     doubles) is the cell's. A ray with no cell, another level, no crossing within a few
-//     cells, or one that enters a cell below its surface (rounding) is left to the march.
+//     doubles) is the cell's. A ray with no cell, another level, an entry into the relief
+//     outside its grid, no crossing within a few cells, or one that enters a cell below its
+//     surface (rounding) is left to the march.
 // On x86-64 CPUs with AVX2, step 2's cells are set up eight at a time and step 3's rays taken
 // four at a time, in the lanes of vector operations doing the one-by-one operations in their
 // order (ground_raster_packets.cpp); with AVX-512, the cells sixteen at a time, the vertices
@@ -51,8 +54,8 @@ struct CellSetup;  // raster_cells.h
 /// id, (i << 16) | j in its level's grid, side by side, so that a depth test reads one cache
 /// line for both.
 struct NearestCell {
-  float w = 0.f;
-  std::int32_t id = 0;
+  float w;  // (no initializers: a trivial type, which resize() zero-fills in one pass)
+  std::int32_t id;
 };
 
 struct GroundRasterOptions {

@@ -82,21 +82,12 @@ bool GroundRaster::sixteenLanesAvailable() { return Terrain::Sampler::eightLanes
 namespace {
 
 // Sub-sample k takes 1 / depth w and the cell id where w is nearer than its own and its level's
-// grid is slot's: in bit operations, which the compiler keeps without a branch (a cell in
-// front is not predictable; selects on the values became two branches).
-// level == nullptr: every sub-sample drawn into is slot's (Grid::pure_first, pure_end), and
-// its level is not read.
+// grid is slot's; level == nullptr: every sub-sample drawn into is slot's (Grid::pure_first,
+// pure_end), and its level is not read. (With branches: the same in bit operations took the
+// downward rig's frames 1.03 of their time, and the tilted camera's the same.)
 [[gnu::always_inline]] inline void depthTest(NearestCell* nearest, const std::uint8_t* level, std::size_t k, float w,
                                              std::int32_t id, std::uint8_t slot) {
-  const float old = nearest[k].w;
-  const bool mine = level == nullptr || level[k] == slot;
-  const std::int32_t take = -static_cast<std::int32_t>((w > old) & mine);
-  std::int32_t w_bits, old_bits;
-  std::memcpy(&w_bits, &w, sizeof w_bits);
-  std::memcpy(&old_bits, &old, sizeof old_bits);
-  const std::int32_t bits = (w_bits & take) | (old_bits & ~take);
-  std::memcpy(&nearest[k].w, &bits, sizeof bits);
-  nearest[k].id = (id & take) | (nearest[k].id & ~take);
+  if (w > nearest[k].w && (level == nullptr || level[k] == slot)) nearest[k] = {w, id};
 }
 
 // drawCellSpans (raster_cells.h) with each line's sub-samples sixteen at a time: the weights at
