@@ -47,6 +47,27 @@ Agreement compare(const Scene& scene, const Camera& cam, const SE3d& T_ws, const
   return a;
 }
 
+// The middle of seed 001's camera (its focal length, 320 x 240), or seed 000's tilted camera at
+// half resolution; and its mount yawed and moved off the origin.
+Camera halfCamera(bool down) {
+  if (!down) return monoCamera().scaled(320, 240);
+  Camera cam = downCamera();
+  cam.width = 320;
+  cam.height = 240;
+  cam.cx = 159.5;
+  cam.cy = 119.5;
+  return cam;
+}
+SE3d yawedMount(bool down) { return SE3d::fromYaw(0.4, {0.31, -0.17, 0.0}) * (down ? downMount() : monoMount()); }
+
+// Every level of the tilted half-resolution view drawn: its finest holds 9 vertices a
+// sub-sample and sugar beet's fourth overlaps 25 times over, just past the limits the renderer
+// draws under (the hits are compared where there are cells).
+void drawEveryLevel(GroundRasterOptions* o) {
+  o->max_vertices_per_sample = 16.0;
+  o->max_box_samples_per_sample = 48.0;
+}
+
 }  // namespace
 
 // Under the downward rig, the raster finds nearly every sub-sample's cell, and its hits are
@@ -220,26 +241,13 @@ TEST(GroundRaster, PacketHitsAreTheOneByOneHits) {
   for (const Case& c : {Case{"soil", true}, Case{"sugar_beet_weeds_uneven", true}, Case{"gravel", true},
                         Case{"soil", false}, Case{"sugar_beet", false}}) {
     auto scene = materialScene(c.material);
-    // The middle of seed 001's camera (its focal length), or the tilted one at half resolution.
-    Camera cam = monoCamera().scaled(320, 240);
-    if (c.down) {
-      cam = downCamera();
-      cam.width = 320;
-      cam.height = 240;
-      cam.cx = 159.5;
-      cam.cy = 119.5;
-    }
-    const SE3d T_ws = SE3d::fromYaw(0.4, {0.31, -0.17, 0.0}) * (c.down ? downMount() : monoMount());
+    const Camera cam = halfCamera(c.down);
+    const SE3d T_ws = yawedMount(c.down);
     GroundRasterOptions each_options, packet_options;
     each_options.packets = false;
     packet_options.widest_lanes = widest;
-    // Every level of the tilted view drawn: at this resolution the finest holds 9 vertices a
-    // sub-sample and sugar beet's fourth overlaps 25 times over, just past the limits the
-    // renderer draws under (the hits are compared where there are cells).
-    for (GroundRasterOptions* o : {&each_options, &packet_options}) {
-      o->max_vertices_per_sample = 16.0;
-      o->max_box_samples_per_sample = 48.0;
-    }
+    drawEveryLevel(&each_options);
+    drawEveryLevel(&packet_options);
     constexpr int ss = 2;
     const Rays rays = raysOf(cam, ss);
     const Eigen::Matrix3d R = T_ws.rotation();
@@ -304,21 +312,12 @@ TEST(GroundRaster, LeavingOutBackFacesKeepsTheHits) {
   for (const Case& c : {Case{"soil", false}, Case{"sugar_beet", false}, Case{"gravel", false},
                         Case{"sugar_beet_weeds_uneven", true}}) {
     auto scene = materialScene(c.material);
-    Camera cam = monoCamera().scaled(320, 240);
-    if (c.down) {
-      cam = downCamera();
-      cam.width = 320;
-      cam.height = 240;
-      cam.cx = 159.5;
-      cam.cy = 119.5;
-    }
-    const SE3d T_ws = SE3d::fromYaw(0.4, {0.31, -0.17, 0.0}) * (c.down ? downMount() : monoMount());
+    const Camera cam = halfCamera(c.down);
+    const SE3d T_ws = yawedMount(c.down);
     GroundRasterOptions all_options, culled_options;
     all_options.cull_back_faces = false;
-    for (GroundRasterOptions* o : {&all_options, &culled_options}) {
-      o->max_vertices_per_sample = 16.0;
-      o->max_box_samples_per_sample = 48.0;
-    }
+    drawEveryLevel(&all_options);
+    drawEveryLevel(&culled_options);
     constexpr int ss = 2;
     const Rays rays = raysOf(cam, ss);
     const Eigen::Matrix3d R = T_ws.rotation();
