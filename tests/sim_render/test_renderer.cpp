@@ -477,9 +477,16 @@ TEST(Renderer, InvalidInputsAreRejected) {
     EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), r), InvalidArgument) << v;
   }
   for (const double f : {-0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
-    RenderOptions r;
+    RenderOptions r, l;
     r.raster.min_fraction = f;
+    l.raster.min_fraction_long = f;
     EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), r), InvalidArgument) << f;
+    EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), l), InvalidArgument) << f;
+  }
+  for (const double c : {-1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    RenderOptions r;
+    r.raster.long_march_cells = c;
+    EXPECT_THROW(Renderer(scene, monoCamera(), monoMount(), r), InvalidArgument) << c;
   }
   for (const double b : {0.0, std::numeric_limits<double>::quiet_NaN()}) {
     RenderOptions r;

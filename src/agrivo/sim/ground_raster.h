@@ -81,15 +81,18 @@ struct GroundRasterOptions {
   double max_vertices_per_sample = 8.0;
   /// A level seen by fewer than this fraction of the frame's sub-samples is left to the
   /// march: drawing one has a cost per frame besides its cells (its buffers, every ray's
-  /// lookup), which a few rays do not repay.
+  /// lookup), which a few rays do not repay. But see min_fraction_long.
   double min_fraction = 0.05;
-  /// ... or fewer than min_fraction_long where marching each of its rays through the relief's
-  /// height range would cross more than long_march_cells of its cells on average (estimated
-  /// from step 1's sparse rays): there the march costs many times what drawing costs. Seed
-  /// 000's far field over sugar beet (its 86 mm of leaves): 27-45 cells at levels 5-7, each
-  /// asked for by 1.4-4 % of the sub-samples; over soil 8-13, sand 3-5, gravel 2-3, where
-  /// drawing those levels too took longer than marching them (docs/simulator_speed_log.md).
+  /// The fraction below which a level is left to the march where marching each of its rays
+  /// through the relief's height range would cross more than long_march_cells of its cells
+  /// on average (estimated from step 1's sparse rays): there the march costs many times what
+  /// drawing does. Seed 000's far field over sugar beet (its 86 mm of leaves): 27-45 cells at
+  /// levels 5-7, each asked for by 1.4-4 % of the sub-samples; over soil 8-13, sand 3-5,
+  /// gravel 2-3, where drawing those levels too took longer than marching them
+  /// (docs/simulator_speed_log.md).
   double min_fraction_long = 0.01;
+  /// The mean march through a level's relief, in its cells, above which min_fraction_long
+  /// applies instead of min_fraction.
   double long_march_cells = 20.0;
   /// A level whose cells' boxes in the image hold more sub-samples than this for each
   /// sub-sample asking for the level (estimated from every 8th row of cells) is left to the

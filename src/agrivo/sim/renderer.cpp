@@ -92,6 +92,9 @@ bool RenderOptions::Check(std::string* why) const {
   if (!(raster.max_vertices_per_sample > 0.0)) return fail("raster.max_vertices_per_sample must be > 0");
   if (!(raster.min_fraction >= 0.0 && raster.min_fraction <= 1.0))
     return fail("raster.min_fraction must be in [0, 1]");
+  if (!(raster.min_fraction_long >= 0.0 && raster.min_fraction_long <= 1.0))
+    return fail("raster.min_fraction_long must be in [0, 1]");
+  if (!(raster.long_march_cells >= 0.0)) return fail("raster.long_march_cells must be >= 0");
   if (!(raster.max_box_samples_per_sample > 0.0)) return fail("raster.max_box_samples_per_sample must be > 0");
   if (raster.widest_lanes != 8 && raster.widest_lanes != 16) return fail("raster.widest_lanes must be 8 or 16");
   return true;

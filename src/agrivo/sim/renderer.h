@@ -45,8 +45,8 @@ struct RenderOptions {
   /// decides which levels it draws: 8 (default) the tilted camera's levels too; 1 only those
   /// whose cells are larger than the sub-samples (the downward rig's), so the tilted camera's
   /// rays are marched (the same images but for a few pixels: docs/simulator.md).
-  /// max_vertices_per_sample > 0, min_fraction in [0, 1], max_box_samples_per_sample > 0,
-  /// widest_lanes 8 or 16.
+  /// max_vertices_per_sample > 0, min_fraction and min_fraction_long in [0, 1],
+  /// long_march_cells >= 0, max_box_samples_per_sample > 0, widest_lanes 8 or 16.
   GroundRasterOptions raster;
   bool Check(std::string* why) const;
 };
