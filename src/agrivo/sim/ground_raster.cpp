@@ -390,6 +390,8 @@ void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d&
   in.last = std::min(terrain.options().levels - 1, 31);  // (grid_of_level's size; levels are at most 24)
   // Per pixel row, the lowest and highest level of its sub-samples that descend.
   row_levels_.resize(static_cast<std::size_t>(H));
+  // Per pixel row, the grid all its sub-samples take (kNoGrid: none, or several).
+  row_grid_.resize(static_cast<std::size_t>(H));
   const float* r = rays[0].data();
   const std::size_t per_row = static_cast<std::size_t>(W) * static_cast<std::size_t>(nss);
   const bool sixteen = options_.packets && options_.widest_lanes == 16 && sixteenLanesAvailable() && nss == 4 &&
@@ -420,15 +422,12 @@ void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d&
       }
     }
     row_levels_[static_cast<std::size_t>(v)] = {lo, hi};
-  }
-  // The pixel rows whose every sub-sample takes one grid (kNoGrid: none, or several).
-  row_grid_.resize(static_cast<std::size_t>(H));
-  for (int v = 0; v < H; ++v) {
-    const std::uint8_t* row = level_.data() + static_cast<std::size_t>(v) * per_row;
+    // Whether every sub-sample of the row takes one grid (read while the row is in the cache).
+    const std::uint8_t* row = level_.data() + k0;
     const std::uint8_t first = row[0];
     std::uint8_t differ = 0;  // (in bytes: the loop goes to vector operations)
     for (std::size_t i = 0; i < per_row; ++i) differ = static_cast<std::uint8_t>(differ | (row[i] ^ first));
-    row_grid_[static_cast<std::size_t>(v)] = differ == 0 ? row[0] : kNoGrid;
+    row_grid_[static_cast<std::size_t>(v)] = differ == 0 ? first : kNoGrid;
   }
   // Each grid's sub-sample rows: those of the pixel rows whose levels span its level.
   for (std::size_t gi = 0; gi < grids_.size(); ++gi) {

@@ -17,9 +17,8 @@
 //     each bilinear cell is drawn as two triangles (those facing the camera) into the
 //     sub-samples of its own level with a depth test (on 1 / depth, interpolated affinely in
 //     the image), over the rows holding them, unless the boxes of its cells would hold many
-//     times the sub-samples asking for it
-//     (options.max_box_samples_per_sample: blades of grass seen from the side, which the march
-//     crosses more cheaply). Each cell is split along the diagonal that keeps both triangles on
+//     times the sub-samples asking for it (options.max_box_samples_per_sample: blades of grass
+//     seen from the side, which the march crosses more cheaply). Each cell is split along the diagonal that keeps both triangles on
 //     or above its bilinear surface, so a ray meets some cell's triangles before it meets any
 //     surface: the triangles drawn in front at a sub-sample belong to the first cell of its
 //     level whose triangles the ray meets, and the ray's first crossing lies in that cell or in

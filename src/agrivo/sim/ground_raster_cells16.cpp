@@ -81,15 +81,6 @@ bool GroundRaster::sixteenLanesAvailable() { return Terrain::Sampler::eightLanes
 
 namespace {
 
-// Sub-sample k takes 1 / depth w and the cell id where w is nearer than its own and its level's
-// grid is slot's; level == nullptr: every sub-sample drawn into is slot's (Grid::pure_first,
-// pure_end), and its level is not read. (With branches: the same in bit operations took the
-// downward rig's frames 1.03 of their time, and the tilted camera's the same.)
-[[gnu::always_inline]] inline void depthTest(NearestCell* nearest, const std::uint8_t* level, std::size_t k, float w,
-                                             std::int32_t id, std::uint8_t slot) {
-  if (w > nearest[k].w && (level == nullptr || level[k] == slot)) nearest[k] = {w, id};
-}
-
 // drawCellSpans (raster_cells.h) with each line's sub-samples sixteen at a time: the weights at
 // each (a + u su, as drawCellSpans computes them), insideCell's test (pqr first) and 1 / depth
 // in the lanes, without its branches; the depth test and the stores lane by lane, in u's

@@ -33,6 +33,16 @@ constexpr float kRasterEdge = -1e-4f;
 /// grass or a stone's flank seen from the side projects to a long thin triangle in a large box.
 constexpr int kSpanWidth = 4;
 
+/// The depth test: sub-sample k takes 1 / depth w and cell id where w is nearer than its own
+/// and its level's grid is slot's (level == nullptr: every sub-sample drawn into is slot's,
+/// GroundRaster::Grid::pure_first .. pure_end, and its level is not read). With branches: the
+/// same in bit operations took the downward rig's frames 1.03 of their time, and the tilted
+/// camera's the same.
+[[gnu::always_inline]] inline void depthTest(NearestCell* nearest, const std::uint8_t* level, std::size_t k, float w,
+                                             std::int32_t id, std::uint8_t slot) {
+  if (w > nearest[k].w && (level == nullptr || level[k] == slot)) nearest[k] = {w, id};
+}
+
 /// Whether a sub-sample whose weights are l1a, l1b (of p and q in pqr) and l2a, l2d (of p and s
 /// in prs) lies in one of the cell's triangles (pqr first), and its interpolated 1 / depth
 /// there (*w).
@@ -128,8 +138,7 @@ inline void drawCellSpans(const CellSetup& c, const std::size_t* row_index, cons
       if (!insideCell(c, l1a, l1b, l2a, l2d, &w)) continue;
       const std::size_t k =
           s.by_rows ? row_index[c.y0 + v] + col_index[c.x0 + u] : row_index[c.y0 + u] + col_index[c.x0 + v];
-      if (!(w > nearest[k].w) || level[k] != slot) continue;
-      nearest[k] = {w, c.id};
+      depthTest(nearest, level, k, w, c.id, slot);
     }
   }
 }
@@ -152,8 +161,7 @@ inline void drawCell(const CellSetup& c, const std::size_t* row_index, const std
       float w;
       if (!insideCell(c, l1a, l1b, l2a, l2d, &w)) continue;
       const std::size_t k = row + col_index[x];
-      if (!(w > nearest[k].w) || level[k] != slot) continue;
-      nearest[k] = {w, c.id};
+      depthTest(nearest, level, k, w, c.id, slot);
     }
   }
 }
