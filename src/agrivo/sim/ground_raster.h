@@ -118,6 +118,11 @@ class GroundRaster {
   static constexpr std::uint8_t kNoGrid = 0xFF;
   /// Cells hit() walks forward from the one the raster found, at most.
   static constexpr int kForward = 16;
+  /// Cells the packets (hitLanes) walk in their lanes: a ray whose crossing is not in the cell
+  /// found is finished one by one (hit(), from that cell: the same hit), so that a group of rays
+  /// does not walk on for one ray's sake. Nearly every ray crosses the cell found, but under the
+  /// tilted camera's far field a tenth of the groups held a ray that walked all kForward cells.
+  static constexpr int kLaneSteps = 1;
 
   explicit GroundRaster(GroundRasterOptions options = {}) : options_(options) {}
   /// For the next build() (the Renderer keeps one raster per thread and passes its options).

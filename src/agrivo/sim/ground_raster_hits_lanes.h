@@ -4,8 +4,9 @@
 // ground_raster_cells16.cpp with 8 (AVX-512): each lane does hitOne's operations (the check of
 // the footprint's level, the 2D DDA from the cell found, each cell's maximum and quadratic,
 // the checks that leave a ray to the march) on the same values and in the same order, so the
-// hits are hitOne's to the bit at either width. A lane whose ray is done (found, or left to
-// the march) idles until the group's last one is.
+// hits are hitOne's to the bit at either width. The lanes look at the cell each ray's
+// sub-sample found (GroundRaster::kLaneSteps cells); a ray that does not cross it there is
+// finished one by one (hit()), so that the group does not walk on for its sake.
 //
 // Include it only from those two files, inside their `#pragma GCC target` regions, after
 // packet_math.h (and packet_math8.h for 8 lanes).
@@ -126,7 +127,8 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
       D fi = ai, fj = aj, t_in = ta, t_out = tb;
       D tau = V::splat(-1.0), e10 = zero, e01 = zero, kk = zero, ua = zero, wa = zero;
       I found = live & ~live;
-      for (int step = 0; step < kForward && V::any(live); ++step) {
+      int step = 0;
+      for (; step < kLaneSteps && V::any(live); ++step) {
         // The cell's corners (a lane not walking reads its ray's first cell, in its grid).
         const D at = gbase + (live ? fi : ai) * gnj + (live ? fj : aj);
         F v00, v10, v01, v11;
@@ -171,6 +173,8 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
         t_out = live ? next_out : t_out;
         live &= t_in < t_out;
       }
+      // The rays still walking after kLaneSteps cells, to finish one by one.
+      const I again = step == kLaneSteps ? live : live & ~live;
       // Entering a cell below its surface: the ray crossed it before (the raster's rounding).
       found &= ~((tau == zero) & (t_in > t_top));
       const D t = t_in + tau;
@@ -190,6 +194,13 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
             out[base + i] = Terrain::Sampler::SurfaceHit{t_out_v[l], dzdx_out[l], dzdy_out[l]};
           else
             leave[i] = true;
+        }
+      }
+      if (V::any(again)) {
+        for (int l = 0; l < lanes; ++l) {
+          if (!again[l]) continue;
+          const int k = base + cand[c + l];
+          leave[cand[c + l]] = !hit(samples[k], dirs[k], footprint_angles[k], t_ends[k], &out[k]);
         }
       }
     }
