@@ -213,6 +213,35 @@ TEST(MaterialNoise, FbmCoarseIsBoxAverageAndBounded) {
   EXPECT_NE(far, fine);
 }
 
+// The lattice values in lanes (AVX-512 where the CPU has it) are the one-by-one values to the
+// bit: every count up to three lane widths, lattice indices either side of 0 and near the
+// 64-bit ends, and many seeds.
+TEST(MaterialNoise, LatticeRowsInLanesAreTheOneByOneValues) {
+  std::vector<float> lanes(40), each(40);
+  const std::int64_t starts[] = {0, -17, -3, 123456789, -987654321012LL, (std::int64_t{1} << 62) - 5};
+  int compared = 0;
+  for (std::uint64_t seed : {0ULL, 1ULL, 0x9e3779b97f4a7c15ULL, ~0ULL}) {
+    for (std::int64_t a0 : starts) {
+      for (std::int64_t b : {std::int64_t{0}, std::int64_t{-1}, std::int64_t{77}}) {
+        for (int count = 0; count <= 24; ++count) {
+          std::fill(lanes.begin(), lanes.end(), 9.f);
+          std::fill(each.begin(), each.end(), 9.f);
+          latticeRow(seed, a0, b, count, lanes.data());
+          latticeRow(seed, a0, b, count, each.data(), false);
+          ASSERT_EQ(lanes, each) << "seed " << seed << " a0 " << a0 << " b " << b << " count " << count;
+          for (int a = 0; a < count; ++a) {
+            const auto expected = static_cast<float>(2.0 * hashToUnit(hash2(seed, a0 + a, b)) - 1.0);
+            ASSERT_EQ(each[static_cast<std::size_t>(a)], expected);
+          }
+          EXPECT_EQ(lanes[static_cast<std::size_t>(count)], 9.f);  // nothing written beyond
+          ++compared;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(compared, 4 * 6 * 3 * 25);
+}
+
 TEST(MaterialShapes, CircleRectAreaMatchesClosedForms) {
   const double pi = std::acos(-1.0);
   EXPECT_NEAR(circleRectArea(-2, 2, -2, 2, 1.0), pi, 1e-12);           // whole disc

@@ -72,6 +72,77 @@ bool FbmParams::valid() const {
          std::isfinite(amplitude) && std::isfinite(gain);
 }
 
+namespace {
+
+void latticeRowEach(std::uint64_t seed, std::int64_t a0, std::int64_t b, int count, float* out) {
+  for (int a = 0; a < count; ++a) out[a] = static_cast<float>(2.0 * hashToUnit(hash2(seed, a0 + a, b)) - 1.0);
+}
+
+#if defined(__x86_64__)
+
+bool latticeLanesAvailable() {
+  static const bool avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
+  return avx512;
+}
+
+// Compiled for AVX-512 (F and DQ: vpmullq, vcvtuqq2pd) and called only where the CPU has it.
+// hash2, mix64 and hashToUnit written out in the lanes, not called: an out-of-line copy of an
+// inline function compiled here could be the one the linker keeps for the whole program. The
+// integer steps are exact, the conversion of h >> 11 (below 2^53) to double too, 2 u is exact,
+// so 2 u - 1 and its rounding to float are the scalar code's.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+#pragma GCC push_options
+#pragma GCC target("avx2,avx512f,avx512dq,avx512vl")
+#pragma GCC optimize("fp-contract=off")
+
+typedef std::uint64_t U8 __attribute__((vector_size(64)));
+typedef double D8 __attribute__((vector_size(64)));
+typedef float F8 __attribute__((vector_size(32)));
+
+inline U8 mixLanes(U8 z) {
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+// The first count - count % 8 values; returns how many it did.
+int latticeRowLanes(std::uint64_t seed, std::int64_t a0, std::int64_t b, int count, float* out) {
+  // mix64(b + 0x632be59bd9b4e019), the same for the whole row.
+  std::uint64_t zb = static_cast<std::uint64_t>(b) + 0x632be59bd9b4e019ULL + 0x9e3779b97f4a7c15ULL;
+  zb = (zb ^ (zb >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  zb = (zb ^ (zb >> 27)) * 0x94d049bb133111ebULL;
+  zb ^= zb >> 31;
+  const U8 lane = {0, 1, 2, 3, 4, 5, 6, 7};
+  int a = 0;
+  for (; a + 8 <= count; a += 8) {
+    const U8 ua = (static_cast<std::uint64_t>(a0) + static_cast<std::uint64_t>(a)) + lane;
+    const U8 h = mixLanes(seed ^ mixLanes((ua * 0xd6e8feb86659fd93ULL) ^ zb));
+    const D8 u = __builtin_convertvector(h >> 11, D8) * (1.0 / 9007199254740992.0);
+    const F8 v = __builtin_convertvector(2.0 * u - 1.0, F8);
+    __builtin_memcpy(out + a, &v, sizeof v);
+  }
+  return a;
+}
+
+#pragma GCC pop_options
+#pragma GCC diagnostic pop
+
+#else
+
+bool latticeLanesAvailable() { return false; }
+int latticeRowLanes(std::uint64_t, std::int64_t, std::int64_t, int, float*) { return 0; }
+
+#endif
+
+}  // namespace
+
+void latticeRow(std::uint64_t seed, std::int64_t a0, std::int64_t b, int count, float* out, bool lanes) {
+  const int done = lanes && latticeLanesAvailable() ? latticeRowLanes(seed, a0, b, count, out) : 0;
+  latticeRowEach(seed, a0 + done, b, count - done, out + done);
+}
+
 void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
             std::uint64_t stream, float* out) {
   AGRIVO_CHECK(params.valid(), "invalid FbmParams");
@@ -116,12 +187,8 @@ void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
     const std::int64_t gnx = wx_last.first + wx_last.count - gx0;
     const std::int64_t gny = wy_last.first + wy_last.count - gy0;
     atLeast(grid, static_cast<std::size_t>(gnx * gny));
-    for (std::int64_t b = 0; b < gny; ++b) {
-      for (std::int64_t a = 0; a < gnx; ++a) {
-        grid[static_cast<std::size_t>(b * gnx + a)] =
-            static_cast<float>(2.0 * hashToUnit(hash2(oseed, gx0 + a, gy0 + b)) - 1.0);
-      }
-    }
+    for (std::int64_t b = 0; b < gny; ++b)
+      latticeRow(oseed, gx0, gy0 + b, static_cast<int>(gnx), grid.data() + b * gnx);
     // The box-filtered value is separable: sum_q wy[q] * (sum_p wx[p] * g[q][p]). The inner
     // sums, one per lattice row and texel column, are shared by all the tile's rows (the same
     // operations in the same order as summing per texel, so the same values to the bit).

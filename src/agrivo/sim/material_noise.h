@@ -75,6 +75,11 @@ struct FbmParams {
   bool valid() const;
 };
 
+/// One row of an octave's lattice values: out[a] = 2 hashToUnit(hash2(seed, a0 + a, b)) - 1,
+/// rounded to float, for a in [0, count). Eight at a time where the CPU has AVX-512 (its 64-bit
+/// multiplies), the same values to the bit; lanes = false: one by one.
+void latticeRow(std::uint64_t seed, std::int64_t a0, std::int64_t b, int count, float* out, bool lanes = true);
+
 /// Adds the texel-box average of the fBm to out[j * n + i] (n * n floats).
 /// stream distinguishes independent noise fields drawn from the same seed.
 void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
