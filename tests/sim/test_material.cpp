@@ -242,6 +242,30 @@ TEST(MaterialNoise, LatticeRowsInLanesAreTheOneByOneValues) {
   EXPECT_EQ(compared, 4 * 6 * 3 * 25);
 }
 
+// addFbm's lanes (the lattice values and the sums along y, eight at a time where the CPU has
+// AVX-512) give the one-by-one values to the bit: tiles whose texels are finer than the
+// lattice and coarser (octaves finer than a texel, box-averaged), of sizes that are and are
+// not multiples of eight, anisotropic too.
+TEST(MaterialNoise, FbmInLanesIsTheOneByOneFbm) {
+  FbmParams p;
+  p.wavelength_m = 0.05;
+  p.octaves = 6;
+  p.amplitude = 0.7;
+  for (double aspect : {1.0, 0.4}) {
+    p.aspect = aspect;
+    for (double texel : {2e-4, 3e-3, 2e-2}) {
+      for (int n : {8, 13, 36, 132}) {
+        const TileRequest req{-0.37, 1.9, texel, n};
+        std::vector<float> lanes(static_cast<std::size_t>(n) * n, 0.25f), each = lanes;
+        addFbm(req, p, 11, 3, lanes.data());
+        addFbm(req, p, 11, 3, each.data(), false);
+        ASSERT_EQ(lanes, each) << "texel " << texel << " n " << n << " aspect " << aspect;
+        EXPECT_GT(stddev(each), 1e-3);
+      }
+    }
+  }
+}
+
 TEST(MaterialShapes, CircleRectAreaMatchesClosedForms) {
   const double pi = std::acos(-1.0);
   EXPECT_NEAR(circleRectArea(-2, 2, -2, 2, 1.0), pi, 1e-12);           // whole disc

@@ -126,13 +126,38 @@ int latticeRowLanes(std::uint64_t seed, std::int64_t a0, std::int64_t b, int cou
   return a;
 }
 
+// One texel row of an octave, eight texels at a time: row[i] += amp * float(sum_q w[q] h_q[i]),
+// h_q the lattice row sums from `rows` on (n doubles each), the sum from 0 in q's order with
+// each product rounded, as the one-by-one loop adds it up. Returns how many texels it did.
+int columnSumsLanesAvx512(const double* rows, int n, const double* w, int count, float amp, float* row) {
+  int i = 0;
+  for (; i + 8 <= n; i += 8) {
+    D8 acc = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    for (int q = 0; q < count; ++q) {
+      D8 h;
+      __builtin_memcpy(&h, rows + static_cast<std::ptrdiff_t>(q) * n + i, sizeof h);
+      acc = acc + w[q] * h;
+    }
+    F8 r;
+    __builtin_memcpy(&r, row + i, sizeof r);
+    r = r + amp * __builtin_convertvector(acc, F8);
+    __builtin_memcpy(row + i, &r, sizeof r);
+  }
+  return i;
+}
+
 #pragma GCC pop_options
 #pragma GCC diagnostic pop
+
+int columnSumsLanes(const double* rows, int n, const double* w, int count, float amp, float* row) {
+  return latticeLanesAvailable() ? columnSumsLanesAvx512(rows, n, w, count, amp, row) : 0;
+}
 
 #else
 
 bool latticeLanesAvailable() { return false; }
 int latticeRowLanes(std::uint64_t, std::int64_t, std::int64_t, int, float*) { return 0; }
+int columnSumsLanes(const double*, int, const double*, int, float, float*) { return 0; }
 
 #endif
 
@@ -144,7 +169,7 @@ void latticeRow(std::uint64_t seed, std::int64_t a0, std::int64_t b, int count, 
 }
 
 void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
-            std::uint64_t stream, float* out) {
+            std::uint64_t stream, float* out, bool lanes) {
   AGRIVO_CHECK(params.valid(), "invalid FbmParams");
   AGRIVO_CHECK(req.n > 0 && req.texel_m > 0.0, "invalid TileRequest");
   const int n = req.n;
@@ -188,7 +213,7 @@ void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
     const std::int64_t gny = wy_last.first + wy_last.count - gy0;
     atLeast(grid, static_cast<std::size_t>(gnx * gny));
     for (std::int64_t b = 0; b < gny; ++b)
-      latticeRow(oseed, gx0, gy0 + b, static_cast<int>(gnx), grid.data() + b * gnx);
+      latticeRow(oseed, gx0, gy0 + b, static_cast<int>(gnx), grid.data() + b * gnx, lanes);
     // The box-filtered value is separable: sum_q wy[q] * (sum_p wx[p] * g[q][p]). The inner
     // sums, one per lattice row and texel column, are shared by all the tile's rows (the same
     // operations in the same order as summing per texel, so the same values to the bit).
@@ -209,13 +234,15 @@ void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
     for (int j = 0; j < n; ++j) {
       const AxisWeights& ay = wy[static_cast<std::size_t>(j)];
       float* row = out + static_cast<std::ptrdiff_t>(j) * n;
+      const int done = !lanes ? 0 : columnSumsLanes(rows.data() + (ay.first - gy0) * n, n, ay.w, ay.count, famp, row);
+      if (done == n) continue;
       std::fill(acc.begin(), acc.begin() + n, 0.0);
       for (int q = 0; q < ay.count; ++q) {
         const double w = ay.w[q];
         const double* h = rows.data() + (ay.first + q - gy0) * n;
-        for (int i = 0; i < n; ++i) acc[static_cast<std::size_t>(i)] += w * h[i];
+        for (int i = done; i < n; ++i) acc[static_cast<std::size_t>(i)] += w * h[i];
       }
-      for (int i = 0; i < n; ++i) row[i] += famp * static_cast<float>(acc[static_cast<std::size_t>(i)]);
+      for (int i = done; i < n; ++i) row[i] += famp * static_cast<float>(acc[static_cast<std::size_t>(i)]);
     }
   }
 }

@@ -81,9 +81,11 @@ struct FbmParams {
 void latticeRow(std::uint64_t seed, std::int64_t a0, std::int64_t b, int count, float* out, bool lanes = true);
 
 /// Adds the texel-box average of the fBm to out[j * n + i] (n * n floats).
-/// stream distinguishes independent noise fields drawn from the same seed.
+/// stream distinguishes independent noise fields drawn from the same seed. lanes: the lattice
+/// values and the sums along y eight at a time where the CPU has AVX-512 (the same values to
+/// the bit); false: one by one.
 void addFbm(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
-            std::uint64_t stream, float* out);
+            std::uint64_t stream, float* out, bool lanes = true);
 
 /// Same, into a fresh array.
 std::vector<float> fbmTile(const TileRequest& req, const FbmParams& params, std::uint64_t seed,
