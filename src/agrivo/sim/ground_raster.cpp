@@ -464,13 +464,16 @@ void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d&
 double GroundRaster::boxSamples(const Grid& g, int W2, int H2) const {
   const auto nj = static_cast<std::size_t>(g.nj);
   const float last_x = static_cast<float>(W2 - 1), last_y = static_cast<float>(H2 - 1);
+  const bool sixteen = options_.packets && options_.widest_lanes == 16 && sixteenLanesAvailable();
   double sum = 0.0;  // (0 in a grid of fewer than kCostStride / 2 + 2 vertex rows: drawn)
   for (int ai = kCostStride / 2; ai + 1 < g.ni; ai += kCostStride) {
     const std::size_t q0 = g.base + static_cast<std::size_t>(ai) * nj;
     const float* u = pu_.data() + q0;
     const float* v = pv_.data() + q0;
-    float row_sum = 0.f;
-    for (std::size_t j = 0; j + 1 < nj; ++j) {
+    float part[kBoxLanes] = {};
+    const std::size_t cells = nj - 1;
+    const std::size_t first = sixteen ? static_cast<std::size_t>(boxRowSum16(u, v, nj, cells, last_x, last_y, part)) : 0;
+    for (std::size_t j = first; j < cells; ++j) {
       // A corner behind the camera (u NaN; its v is not set) counts nothing.
       const float any_nan = u[j] + u[j + 1] + u[j + nj] + u[j + nj + 1];
       if (!(any_nan == any_nan)) continue;
@@ -481,8 +484,10 @@ double GroundRaster::boxSamples(const Grid& g, int W2, int H2) const {
       // (Boxes outside the image count nothing.)
       const float w = std::min(hi_x, last_x) - std::max(lo_x, 0.f) + 1.f;
       const float h = std::min(hi_y, last_y) - std::max(lo_y, 0.f) + 1.f;
-      if (w > 0.f && h > 0.f) row_sum += w * h;
+      if (w > 0.f && h > 0.f) part[j % kBoxLanes] += w * h;
     }
+    float row_sum = 0.f;
+    for (float p : part) row_sum += p;
     sum += static_cast<double>(row_sum);
   }
   return sum * kCostStride;

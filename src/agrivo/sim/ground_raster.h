@@ -212,8 +212,15 @@ class GroundRaster {
   /// Every kCostStride-th row of a grid's cells estimates what drawing them costs.
   static constexpr int kCostStride = 8;
   /// Sub-samples the boxes of grid g's cells hold in the image, estimated from the cells of
-  /// rows kCostStride / 2, 3 kCostStride / 2, ... (build(), before drawing).
+  /// rows kCostStride / 2, 3 kCostStride / 2, ... (build(), before drawing). Each row's cells
+  /// j are summed in kBoxLanes partial sums (j mod kBoxLanes, in j's order), then those in
+  /// order, one by one or sixteen at a time (boxRowSum16): the same estimate either way.
   double boxSamples(const Grid& g, int W2, int H2) const;
+  static constexpr int kBoxLanes = 16;
+  /// The partial sums of boxSamples for one row's cells, sixteen at a time (x86-64 with
+  /// AVX-512, ground_raster_cells16.cpp): the cells j < count - count % 16 added into part.
+  static int boxRowSum16(const float* u, const float* v, std::size_t nj, std::size_t count, float last_x,
+                         float last_y, float* part);
   /// hits() one ray at a time.
   int hitEach(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
               const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;

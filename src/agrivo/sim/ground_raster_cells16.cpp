@@ -1,6 +1,8 @@
 // GroundRaster's lanes on x86-64 CPUs with AVX-512 (F, DQ and VL): build()'s cells sixteen at
-// a time (drawCells16), its vertices eight at a time (projectRun), and hits() eight rays at a
-// time (hitPackets8: hitLanes<8>, ground_raster_hits_lanes.h, the same hits as one by one).
+// a time (drawCells16), its vertices eight at a time (projectRun), its cost estimate's cells
+// sixteen at a time (boxRowSum16: the same partial sums as boxSamples one by one), and hits()
+// eight rays at a time (hitPackets8: hitLanes<8>, ground_raster_hits_lanes.h, the same hits as
+// one by one).
 //
 // Under a tilted camera each level is drawn where its cells are finer than the footprint, so
 // most cells are smaller than a sub-sample: their boxes hold no sub-sample, one, or two.
@@ -235,6 +237,29 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, const std:
   }
 }
 
+int GroundRaster::boxRowSum16(const float* u, const float* v, std::size_t nj, std::size_t count, float last_x,
+                              float last_y, float* part) {
+  const F16 zero = splat16(0.f), one = splat16(1.f), lx = splat16(last_x), ly = splat16(last_y);
+  F16 acc = load16(part);
+  std::size_t j = 0;
+  for (; j + 16 <= count; j += 16) {
+    const F16 u00 = load16(u + j), u01 = load16(u + j + 1), u10 = load16(u + j + nj), u11 = load16(u + j + nj + 1);
+    const F16 v00 = load16(v + j), v01 = load16(v + j + 1), v10 = load16(v + j + nj), v11 = load16(v + j + nj + 1);
+    // boxSamples' operations lane by lane (std::min(a, b) is b < a ? b : a, std::max a < b ? b : a).
+    const F16 any_nan = u00 + u01 + u10 + u11;
+    auto mn = [](F16 a, F16 b) { return b < a ? b : a; };
+    auto mx = [](F16 a, F16 b) { return a < b ? b : a; };
+    const F16 lo_x = mn(mn(u00, u01), mn(u10, u11)), hi_x = mx(mx(u00, u01), mx(u10, u11));
+    const F16 lo_y = mn(mn(v00, v01), mn(v10, v11)), hi_y = mx(mx(v00, v01), mx(v10, v11));
+    const F16 w = mn(hi_x, lx) - mx(lo_x, zero) + one;
+    const F16 h = mn(hi_y, ly) - mx(lo_y, zero) + one;
+    const J16 counted = (any_nan == any_nan) & (w > zero) & (h > zero);
+    acc = counted ? acc + w * h : acc;
+  }
+  std::memcpy(part, &acc, sizeof acc);
+  return static_cast<int>(j);
+}
+
 void GroundRaster::projectRun(const float* heights, int count, double j0, double texel, const double* p_i,
                               const double* col1, const double* col2, double fx, double fy, double cx, double cy,
                               int ss, float* h_out, float* u_out, float* v_out, float* w_out) {
@@ -346,6 +371,7 @@ void GroundRaster::sampleLevels16(const SampleLevels&, const float*, const float
                                   int*) {}
 void GroundRaster::projectRun(const float*, int, double, double, const double*, const double*, const double*, double,
                               double, double, double, int, float*, float*, float*, float*) {}
+int GroundRaster::boxRowSum16(const float*, const float*, std::size_t, std::size_t, float, float, float*) { return 0; }
 int GroundRaster::hitPackets8(const std::size_t* samples, const Eigen::Vector3d* dirs,
                               const double* footprint_angles, const double* t_ends, int count,
                               Terrain::Sampler::SurfaceHit* out, int* left) const {
