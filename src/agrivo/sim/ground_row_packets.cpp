@@ -100,6 +100,8 @@ int shadeHitsLanes(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHit
   const double* d3 = reinterpret_cast<const double*>(dirs);
   int m = 0;
   int i = 0;
+  if (sampler.packetLanes() == 8 && Terrain::Sampler::eightLanesAvailable())
+    i = shadeHitsLanes8(row, g, dirs, angle, n, sampler.lodInvTexel(), max_level, levels, hit, irr, px, py, lods, &m);
   for (; i + 4 <= n; i += 4) {
     D4 t, gx, gy, dx, dy, dz;
     loadTriples(&g[i].t, &t, &gx, &gy);

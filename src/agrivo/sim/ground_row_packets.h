@@ -31,9 +31,18 @@ bool setUpRaysLanes(const GroundRowLanes& row, const Eigen::Vector3f* r, const d
 /// index m among those, the irradiance irr[i] of the surface there, and its point (px[m],
 /// py[m]) and mip levels lods[m] for the albedo (the footprint angle[i] t / sqrt(cos i));
 /// hit[i] = -1 for the others. Returns the number of hits, or -1 (nothing done) where the CPU
-/// has no AVX2.
+/// has no AVX2. Eight rays at a time where the CPU has AVX-512 and the sampler's packets take
+/// eight lanes (Terrain::Sampler::setPacketLanes), four otherwise: the same values.
 int shadeHitsLanes(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHit* g, const Eigen::Vector3d* dirs,
                    const double* angle, int n, const Terrain::Sampler& sampler, int* hit, double* irr, double* px,
                    double* py, Terrain::Sampler::Lod* lods);
+
+/// shadeHitsLanes' rays i < n - n % 8, eight at a time (ground_row_packets8.cpp; call only where
+/// Terrain::Sampler::eightLanesAvailable()), with the sampler's lodInvTexel(), lodMaxLevel() and
+/// lodLevels(): the same values; returns how many rays it did, and *hits_out how many of them
+/// met the ground.
+int shadeHitsLanes8(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHit* g, const Eigen::Vector3d* dirs,
+                    const double* angle, int n, double inv_texel0, double max_level, int levels, int* hit,
+                    double* irr, double* px, double* py, Terrain::Sampler::Lod* lods, int* hits_out);
 
 }  // namespace agrivo::sim

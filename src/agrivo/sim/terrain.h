@@ -183,6 +183,7 @@ class Terrain {
     /// AVX-512, eightLanesAvailable, otherwise four) or 4 (four at a time only). The hits are
     /// the same either way.
     void setPacketLanes(int lanes) { lanes_ = lanes == 4 ? 4 : 8; }
+    int packetLanes() const { return lanes_; }
     /// Whether this CPU runs the four-lane march: on x86-64 with AVX2 (elsewhere every ray is
     /// marched one by one, whatever setPacketMarch says).
     static bool packetMarchAvailable();
