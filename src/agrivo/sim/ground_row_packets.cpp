@@ -46,7 +46,7 @@ static_assert(sizeof(Terrain::Sampler::SurfaceHit) == 3 * sizeof(double), "a Sur
 }  // namespace
 
 bool setUpRaysLanes(const GroundRowLanes& row, const Eigen::Vector3f* r, const double* angle, int n,
-                    Eigen::Vector3d* dirs, double* footprint_angle, double* t1) {
+                    Eigen::Vector3d* dirs, double* footprint_angle, double* t1, int lanes) {
   if (!Terrain::Sampler::packetMarchAvailable()) return false;
   const double* m = row.r;
   const D4 r00 = splat(m[0]), r01 = splat(m[1]), r02 = splat(m[2]), r10 = splat(m[3]), r11 = splat(m[4]),
@@ -56,6 +56,8 @@ bool setUpRaysLanes(const GroundRowLanes& row, const Eigen::Vector3f* r, const d
   const float* rays = reinterpret_cast<const float*>(r);
   double* out = reinterpret_cast<double*>(dirs);
   int i = 0;
+  if (lanes == 8 && Terrain::Sampler::eightLanesAvailable())
+    setUpRaysLanes8(row, r, angle, n, dirs, footprint_angle, t1, &i);
   for (; i + 4 <= n; i += 4) {
     D4 rx, ry, rz;
     loadTriples(rays + 3 * i, &rx, &ry, &rz);
@@ -164,7 +166,7 @@ int shadeHitsLanes(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHit
 #else  // not x86-64: renderGroundRow does it one by one
 
 bool setUpRaysLanes(const GroundRowLanes&, const Eigen::Vector3f*, const double*, int, Eigen::Vector3d*, double*,
-                    double*) {
+                    double*, int) {
   return false;
 }
 int shadeHitsLanes(const GroundRowLanes&, const Terrain::Sampler::SurfaceHit*, const Eigen::Vector3d*, const double*,

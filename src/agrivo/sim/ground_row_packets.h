@@ -24,8 +24,9 @@ struct GroundRowLanes {
 /// The world directions of the camera-frame rays r[i] (dirs[i] = R r[i]), each ray's march
 /// footprint angle (angle[i] / sqrt(max(-d.z, 1e-3))) and range end t1[i] (max_range for a ray
 /// that descends, -1 otherwise), for i < n. False (nothing done) where the CPU has no AVX2.
+/// Eight rays at a time where lanes is 8 and the CPU has AVX-512, four otherwise: the same values.
 bool setUpRaysLanes(const GroundRowLanes& row, const Eigen::Vector3f* r, const double* angle, int n,
-                    Eigen::Vector3d* dirs, double* footprint_angle, double* t1);
+                    Eigen::Vector3d* dirs, double* footprint_angle, double* t1, int lanes = 8);
 
 /// For the rays i < n along dirs[i] that met the ground (g[i].t in (0, max_range)): hit[i], their
 /// index m among those, the irradiance irr[i] of the surface there, and its point (px[m],
@@ -36,6 +37,11 @@ bool setUpRaysLanes(const GroundRowLanes& row, const Eigen::Vector3f* r, const d
 int shadeHitsLanes(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHit* g, const Eigen::Vector3d* dirs,
                    const double* angle, int n, const Terrain::Sampler& sampler, int* hit, double* irr, double* px,
                    double* py, Terrain::Sampler::Lod* lods);
+
+/// setUpRaysLanes' rays i < n - n % 8, eight at a time (ground_row_packets8.cpp; call only where
+/// Terrain::Sampler::eightLanesAvailable()): the same values; *done how many rays it did.
+bool setUpRaysLanes8(const GroundRowLanes& row, const Eigen::Vector3f* r, const double* angle, int n,
+                     Eigen::Vector3d* dirs, double* footprint_angle, double* t1, int* done);
 
 /// shadeHitsLanes' rays i < n - n % 8, eight at a time (ground_row_packets8.cpp; call only where
 /// Terrain::Sampler::eightLanesAvailable()), with the sampler's lodInvTexel(), lodMaxLevel() and

@@ -1,7 +1,7 @@
-// shadeHitsLanes (ground_row_packets.h) eight rays at a time, in 8-vectors of doubles (one
+// setUpRaysLanes and shadeHitsLanes (ground_row_packets.h) eight rays at a time, in 8-vectors of doubles (one
 // AVX-512 register each), on x86-64 CPUs with AVX-512F, DQ and VL: each lane does the four
 // lanes' operations (ground_row_packets.cpp), which are renderGroundRow's, in their order, so
-// the same lights, points and mip levels to the bit. Fused multiply-adds are off here, as in
+// the same directions, footprints, lights, points and mip levels to the bit. Fused multiply-adds are off here, as in
 // the other AVX-512 files, so that each product is rounded as in the four lanes.
 
 #include <cmath>
@@ -35,6 +35,14 @@ namespace agrivo::sim {
 namespace agrivo::sim {
 namespace {
 
+// Four triples of doubles written back (as ground_row_packets.cpp's storeTriples).
+inline void storeTriples(double* p, D4 a, D4 b, D4 c) {
+  const D4 u = {a[0], b[0], c[0], a[1]}, v = {b[1], c[1], a[2], b[2]}, w = {c[2], a[3], b[3], c[3]};
+  std::memcpy(p, &u, sizeof u);
+  std::memcpy(p + 4, &v, sizeof v);
+  std::memcpy(p + 8, &w, sizeof w);
+}
+
 // Eight triples of doubles as three 8-vectors (two fours, as loadTriples).
 inline void loadTriples8(const double* p, D8* a, D8* b, D8* c) {
   D4 a0, b0, c0, a1, b1, c1;
@@ -46,6 +54,42 @@ inline void loadTriples8(const double* p, D8* a, D8* b, D8* c) {
 }
 
 }  // namespace
+
+bool setUpRaysLanes8(const GroundRowLanes& row, const Eigen::Vector3f* r, const double* angle, int n,
+                     Eigen::Vector3d* dirs, double* footprint_angle, double* t1, int* done) {
+  using V = Lanes<8>;
+  const double* m = row.r;
+  const D8 r00 = V::splat(m[0]), r01 = V::splat(m[1]), r02 = V::splat(m[2]), r10 = V::splat(m[3]),
+           r11 = V::splat(m[4]), r12 = V::splat(m[5]), r20 = V::splat(m[6]), r21 = V::splat(m[7]),
+           r22 = V::splat(m[8]);
+  const D8 floor_dz = V::splat(1e-3), descends = V::splat(-1e-12), max_range = V::splat(row.max_range),
+           none = V::splat(-1.0);
+  // (The vectors' memory directly: no Eigen function is compiled here, see above.)
+  const float* rays = reinterpret_cast<const float*>(r);
+  double* out = reinterpret_cast<double*>(dirs);
+  int i = 0;
+  for (; i + 8 <= n; i += 8) {
+    D4 rx0, ry0, rz0, rx1, ry1, rz1;
+    loadTriples(rays + 3 * i, &rx0, &ry0, &rz0);
+    loadTriples(rays + 3 * i + 12, &rx1, &ry1, &rz1);
+    const D8 rx = joinHalves(rx0, rx1), ry = joinHalves(ry0, ry1), rz = joinHalves(rz0, rz1);
+    const D8 dx = (r00 * rx + r01 * ry) + r02 * rz;
+    const D8 dy = (r10 * rx + r11 * ry) + r12 * rz;
+    const D8 dz = r20 * rx + (r21 * ry + r22 * rz);
+    storeTriples(out + 3 * i, half(dx, 0), half(dy, 0), half(dz, 0));
+    storeTriples(out + 3 * i + 12, half(dx, 1), half(dy, 1), half(dz, 1));
+    D8 ang;
+    std::memcpy(&ang, angle + i, sizeof ang);
+    const D8 down = -dz;
+    // std::max(-d.z, 1e-3); the square root rounds as std::sqrt does.
+    const D8 fa = ang / V::sqrt(down < floor_dz ? floor_dz : down);
+    const D8 te = dz < descends ? max_range : none;
+    std::memcpy(footprint_angle + i, &fa, sizeof fa);
+    std::memcpy(t1 + i, &te, sizeof te);
+  }
+  *done = i;
+  return true;
+}
 
 int shadeHitsLanes8(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHit* g, const Eigen::Vector3d* dirs,
                     const double* angle, int n, double inv_texel0_d, double max_level, int levels, int* hit,
@@ -107,6 +151,12 @@ int shadeHitsLanes8(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHi
 #pragma GCC pop_options
 
 #else  // not x86-64
+
+bool setUpRaysLanes8(const GroundRowLanes&, const Eigen::Vector3f*, const double*, int, Eigen::Vector3d*, double*,
+                     double*, int* done) {
+  *done = 0;
+  return false;
+}
 
 int shadeHitsLanes8(const GroundRowLanes&, const Terrain::Sampler::SurfaceHit*, const Eigen::Vector3d*, const double*,
                     int, double, double, int, int*, double*, double*, double*, Terrain::Sampler::Lod*, int* hits_out) {

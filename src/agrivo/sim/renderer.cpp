@@ -350,7 +350,7 @@ template <class SunVisibility>
         }
       // (samples[] is left unset: groundHits reads it only with a raster, and the rows go by
       // sub-sample rows only without one.)
-      setUpRaysLanes(row, cam_rays, angle, n, dirs, footprint_angle, t1);
+      setUpRaysLanes(row, cam_rays, angle, n, dirs, footprint_angle, t1, sampler.packetLanes());
     } else if (lanes) {
       // Pixel by pixel, for the raster (every sub-sample has a ray).
       for (int u = u0; u < u1; ++u) {
@@ -363,7 +363,7 @@ template <class SunVisibility>
         }
       }
       first[u1 - u0] = n;
-      setUpRaysLanes(row, cam_rays, angle, n, dirs, footprint_angle, t1);
+      setUpRaysLanes(row, cam_rays, angle, n, dirs, footprint_angle, t1, sampler.packetLanes());
     } else if (by_rows) {
       for (int sy = 0; sy < ss; ++sy)
         for (int u = u0; u < u1; ++u) {
