@@ -127,8 +127,9 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
       D fi = ai, fj = aj, t_in = ta, t_out = tb;
       D tau = V::splat(-1.0), e10 = zero, e01 = zero, kk = zero, ua = zero, wa = zero;
       I found = live & ~live;
-      int step = 0;
-      for (; step < kLaneSteps && V::any(live); ++step) {
+      // The rays still walking after kLaneSteps cells, to finish one by one.
+      I again = live & ~live;
+      for (int step = 0; step < kLaneSteps && V::any(live); ++step) {
         // The cell's corners (a lane not walking reads its ray's first cell, in its grid).
         const D at = gbase + (live ? fi : ai) * gnj + (live ? fj : aj);
         F v00, v10, v01, v11;
@@ -157,6 +158,11 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
         wa = hit ? c_wa : wa;
         found |= hit;
         live &= ~hit;
+        // (After the last cell in the lanes, hit() walks on from the start: the same checks.)
+        if (step + 1 == kLaneSteps) {
+          again = live;
+          break;
+        }
         // No crossing in this cell: on to the next, unless the walk or the relief ends here.
         live &= (step + 1 < kForward ? -1 : 0) & (t_out < t_bot);
         const I along_x = fx_exit <= fy_exit;
@@ -173,8 +179,6 @@ int GroundRaster::hitLanes(const std::size_t* samples, const Eigen::Vector3d* di
         t_out = live ? next_out : t_out;
         live &= t_in < t_out;
       }
-      // The rays still walking after kLaneSteps cells, to finish one by one.
-      const I again = step == kLaneSteps ? live : live & ~live;
       // Entering a cell below its surface: the ray crossed it before (the raster's rounding).
       found &= ~((tau == zero) & (t_in > t_top));
       const D t = t_in + tau;
