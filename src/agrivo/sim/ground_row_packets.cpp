@@ -32,14 +32,6 @@ namespace agrivo::sim {
 namespace agrivo::sim {
 namespace {
 
-// Four triples of doubles (see loadTriples) written back.
-inline void storeTriples(double* p, D4 a, D4 b, D4 c) {
-  const D4 u = {a[0], b[0], c[0], a[1]}, v = {b[1], c[1], a[2], b[2]}, w = {c[2], a[3], b[3], c[3]};
-  std::memcpy(p, &u, sizeof u);
-  std::memcpy(p + 4, &v, sizeof v);
-  std::memcpy(p + 8, &w, sizeof w);
-}
-
 static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "a Vector3f is its three floats");
 static_assert(sizeof(Terrain::Sampler::SurfaceHit) == 3 * sizeof(double), "a SurfaceHit is its three doubles");
 
@@ -127,19 +119,7 @@ int shadeHitsLanes(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHit
     const J4 level = __builtin_convertvector(l, J4);
     const F4 blend = __builtin_convertvector(l - __builtin_convertvector(level, D4), F4);
     const J4 two = ~((blend < splatF(1e-3f)) | (level + 1 >= splatJ(levels)));
-    for (int k = 0; k < 4; ++k) {
-      if (!((met >> k) & 1)) {
-        hit[i + k] = -1;
-        continue;
-      }
-      irr[i + k] = lit[k];
-      lods[m].level = level[k];
-      lods[m].blend = blend[k];
-      lods[m].two = two[k] != 0;
-      px[m] = qx[k];
-      py[m] = qy[k];
-      hit[i + k] = m++;
-    }
+    storeShaded<4>(met, lit, level, blend, two, qx, qy, hit + i, irr + i, lods, px, py, &m);
   }
   for (; i < n; ++i) {
     const double t = g[i].t;

@@ -35,14 +35,6 @@ namespace agrivo::sim {
 namespace agrivo::sim {
 namespace {
 
-// Four triples of doubles written back (as ground_row_packets.cpp's storeTriples).
-inline void storeTriples(double* p, D4 a, D4 b, D4 c) {
-  const D4 u = {a[0], b[0], c[0], a[1]}, v = {b[1], c[1], a[2], b[2]}, w = {c[2], a[3], b[3], c[3]};
-  std::memcpy(p, &u, sizeof u);
-  std::memcpy(p + 4, &v, sizeof v);
-  std::memcpy(p + 8, &w, sizeof w);
-}
-
 // Eight triples of doubles as three 8-vectors (two fours, as loadTriples).
 inline void loadTriples8(const double* p, D8* a, D8* b, D8* c) {
   D4 a0, b0, c0, a1, b1, c1;
@@ -130,19 +122,7 @@ int shadeHitsLanes8(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHi
     const J8i level = __builtin_convertvector(l, J8i);
     const F8 blend = __builtin_convertvector(l - __builtin_convertvector(level, D8), F8);
     const J8i two = ~((blend < min_blend) | (level + 1 >= last_level));
-    for (int k = 0; k < 8; ++k) {
-      if (!((met >> k) & 1)) {
-        hit[i + k] = -1;
-        continue;
-      }
-      irr[i + k] = lit[k];
-      lods[m].level = level[k];
-      lods[m].blend = blend[k];
-      lods[m].two = two[k] != 0;
-      px[m] = qx[k];
-      py[m] = qy[k];
-      hit[i + k] = m++;
-    }
+    storeShaded<8>(met, lit, level, blend, two, qx, qy, hit + i, irr + i, lods, px, py, &m);
   }
   *hits_out = m;
   return i;

@@ -280,6 +280,35 @@ inline void loadTriples(const float* p, D4* a, D4* b, D4* c) {
   *c = __builtin_convertvector(__builtin_shuffle(__builtin_shuffle(u, v, J4{2, 5, 0, 0}), w, J4{0, 1, 4, 7}), D4);
 }
 
+// loadTriples' inverse: three 4-vectors written back as four consecutive triples.
+inline void storeTriples(double* p, D4 a, D4 b, D4 c) {
+  const D4 u = {a[0], b[0], c[0], a[1]}, v = {b[1], c[1], a[2], b[2]}, w = {c[2], a[3], b[3], c[3]};
+  std::memcpy(p, &u, sizeof u);
+  std::memcpy(p + 4, &v, sizeof v);
+  std::memcpy(p + 8, &w, sizeof w);
+}
+
+// A group of kLanes shaded rays (shadeHitsLanes, ground_row_packets.cpp, in four lanes and in
+// eight): each ray k that met the ground (bit k of met) gets its light irr[k] and the next hit
+// index *m, under which its mip levels and point are stored; hit[k] = -1 for the others.
+template <int kLanes, class D, class J, class F>
+inline void storeShaded(int met, D lit, J level, F blend, J two, D qx, D qy, int* hit, double* irr,
+                        Terrain::Sampler::Lod* lods, double* px, double* py, int* m) {
+  for (int k = 0; k < kLanes; ++k) {
+    if (!((met >> k) & 1)) {
+      hit[k] = -1;
+      continue;
+    }
+    irr[k] = lit[k];
+    lods[*m].level = level[k];
+    lods[*m].blend = blend[k];
+    lods[*m].two = two[k] != 0;
+    px[*m] = qx[k];
+    py[*m] = qy[k];
+    hit[k] = (*m)++;
+  }
+}
+
 // The x, y and z of four consecutive directions as three 4-vectors.
 static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "a Vector3d is its three doubles");
 inline void loadDirs(const Eigen::Vector3d* d, D4* x, D4* y, D4* z) {
