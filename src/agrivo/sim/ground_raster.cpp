@@ -131,7 +131,7 @@ void GroundRaster::build(const Terrain& terrain, const Camera& camera, const Eig
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const bool pinhole = camera.model == DistortionModel::kNone;
   // Vertices eight at a time and cells sixteen at a time where the CPU can (the same values).
-  const bool sixteen = options_.packets && options_.widest_lanes == 16 && sixteenLanesAvailable();
+  const bool sixteen = sixteenLanes();
   // Whether the box of vertices [ia, ib) x [ja, jb) (texel indices), heights [z0, z1], may be
   // seen: its corners' projections (a corner behind the camera or outside the lens model
   // counts as seen) span a box that meets the image, with a margin for the lens's curvature.
@@ -394,7 +394,7 @@ void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d&
   row_grid_.resize(static_cast<std::size_t>(H));
   const float* r = rays[0].data();
   const std::size_t per_row = static_cast<std::size_t>(W) * static_cast<std::size_t>(nss);
-  const bool sixteen = options_.packets && options_.widest_lanes == 16 && sixteenLanesAvailable() && nss == 4 &&
+  const bool sixteen = sixteenLanes() && nss == 4 &&
                        per_row % 16 == 0;
   for (int v = 0; v < H; ++v) {
     const std::size_t k0 = static_cast<std::size_t>(v) * per_row;
@@ -464,7 +464,7 @@ void GroundRaster::setSampleGrids(const Terrain& terrain, const Eigen::Matrix3d&
 double GroundRaster::boxSamples(const Grid& g, int W2, int H2) const {
   const auto nj = static_cast<std::size_t>(g.nj);
   const float last_x = static_cast<float>(W2 - 1), last_y = static_cast<float>(H2 - 1);
-  const bool sixteen = options_.packets && options_.widest_lanes == 16 && sixteenLanesAvailable();
+  const bool sixteen = sixteenLanes();
   double sum = 0.0;  // (0 in a grid of fewer than kCostStride / 2 + 2 vertex rows: drawn)
   for (int ai = kCostStride / 2; ai + 1 < g.ni; ai += kCostStride) {
     const std::size_t q0 = g.base + static_cast<std::size_t>(ai) * nj;
@@ -472,7 +472,7 @@ double GroundRaster::boxSamples(const Grid& g, int W2, int H2) const {
     const float* v = pv_.data() + q0;
     float part[kBoxLanes] = {};
     const std::size_t cells = nj - 1;
-    const std::size_t first = sixteen ? static_cast<std::size_t>(boxRowSum16(u, v, nj, cells, last_x, last_y, part)) : 0;
+    const std::size_t first = sixteen ? static_cast<std::size_t>(boxRowSum16(u, v, nj, last_x, last_y, part)) : 0;
     for (std::size_t j = first; j < cells; ++j) {
       // A corner behind the camera (u NaN; its v is not set) counts nothing.
       const float any_nan = u[j] + u[j + 1] + u[j + nj] + u[j + nj + 1];
@@ -518,7 +518,7 @@ bool GroundRaster::hit(std::size_t k, const Eigen::Vector3d& d, double footprint
 
 int GroundRaster::hits(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
                        const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const {
-  if (options_.packets && options_.widest_lanes == 16 && sixteenLanesAvailable())
+  if (sixteenLanes())
     return hitPackets8(samples, dirs, footprint_angles, t_ends, count, out, left);
   if (options_.packets && Terrain::Sampler::packetMarchAvailable())
     return hitPackets(samples, dirs, footprint_angles, t_ends, count, out, left);

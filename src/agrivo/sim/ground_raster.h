@@ -217,10 +217,10 @@ class GroundRaster {
   /// order, one by one or sixteen at a time (boxRowSum16): the same estimate either way.
   double boxSamples(const Grid& g, int W2, int H2) const;
   static constexpr int kBoxLanes = 16;
-  /// The partial sums of boxSamples for one row's cells, sixteen at a time (x86-64 with
-  /// AVX-512, ground_raster_cells16.cpp): the cells j < count - count % 16 added into part.
-  static int boxRowSum16(const float* u, const float* v, std::size_t nj, std::size_t count, float last_x,
-                         float last_y, float* part);
+  /// The partial sums of boxSamples for one row's nj - 1 cells, sixteen at a time (x86-64 with
+  /// AVX-512, ground_raster_cells16.cpp): the first multiple of 16 of them added into part;
+  /// returns how many.
+  static int boxRowSum16(const float* u, const float* v, std::size_t nj, float last_x, float last_y, float* part);
   /// hits() one ray at a time.
   int hitEach(const std::size_t* samples, const Eigen::Vector3d* dirs, const double* footprint_angles,
               const double* t_ends, int count, Terrain::Sampler::SurfaceHit* out, int* left) const;
@@ -242,6 +242,8 @@ class GroundRaster {
   unsigned setUpCells(const Grid& g, int ai, int aj, int W2, CellSetup* out) const;
   /// Whether drawCells16 and projectRun can run here (x86-64 with AVX-512 F, DQ and VL).
   static bool sixteenLanesAvailable();
+  /// Whether this raster takes them: packets on, at their widest, where the CPU can.
+  bool sixteenLanes() const { return options_.packets && options_.widest_lanes == 16 && sixteenLanesAvailable(); }
   /// Draws cells (ai, aj .. aj + 15) of grid g, all inside it, into a frame W2 sub-samples
   /// wide, over the grid's rows (ground_raster_cells16.cpp): the same cells, depths and order
   /// as setUp and drawCell one by one.

@@ -237,8 +237,9 @@ void GroundRaster::drawCells16(const Grid& g, int ai, int aj, int W2, const std:
   }
 }
 
-int GroundRaster::boxRowSum16(const float* u, const float* v, std::size_t nj, std::size_t count, float last_x,
-                              float last_y, float* part) {
+int GroundRaster::boxRowSum16(const float* u, const float* v, std::size_t nj, float last_x, float last_y,
+                              float* part) {
+  const std::size_t count = nj - 1;  // (the row's cells)
   const F16 zero = splat16(0.f), one = splat16(1.f), lx = splat16(last_x), ly = splat16(last_y);
   F16 acc = load16(part);
   std::size_t j = 0;
@@ -371,7 +372,7 @@ void GroundRaster::sampleLevels16(const SampleLevels&, const float*, const float
                                   int*) {}
 void GroundRaster::projectRun(const float*, int, double, double, const double*, const double*, const double*, double,
                               double, double, double, int, float*, float*, float*, float*) {}
-int GroundRaster::boxRowSum16(const float*, const float*, std::size_t, std::size_t, float, float, float*) { return 0; }
+int GroundRaster::boxRowSum16(const float*, const float*, std::size_t, float, float, float*) { return 0; }
 int GroundRaster::hitPackets8(const std::size_t* samples, const Eigen::Vector3d* dirs,
                               const double* footprint_angles, const double* t_ends, int count,
                               Terrain::Sampler::SurfaceHit* out, int* left) const {

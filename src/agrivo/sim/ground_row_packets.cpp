@@ -49,7 +49,7 @@ bool setUpRaysLanes(const GroundRowLanes& row, const Eigen::Vector3f* r, const d
   double* out = reinterpret_cast<double*>(dirs);
   int i = 0;
   if (lanes == 8 && Terrain::Sampler::eightLanesAvailable())
-    setUpRaysLanes8(row, r, angle, n, dirs, footprint_angle, t1, &i);
+    i = setUpRaysLanes8(row, r, angle, n, dirs, footprint_angle, t1);
   for (; i + 4 <= n; i += 4) {
     D4 rx, ry, rz;
     loadTriples(rays + 3 * i, &rx, &ry, &rz);

@@ -39,9 +39,9 @@ int shadeHitsLanes(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHit
                    double* py, Terrain::Sampler::Lod* lods);
 
 /// setUpRaysLanes' rays i < n - n % 8, eight at a time (ground_row_packets8.cpp; call only where
-/// Terrain::Sampler::eightLanesAvailable()): the same values; *done how many rays it did.
-bool setUpRaysLanes8(const GroundRowLanes& row, const Eigen::Vector3f* r, const double* angle, int n,
-                     Eigen::Vector3d* dirs, double* footprint_angle, double* t1, int* done);
+/// Terrain::Sampler::eightLanesAvailable()): the same values; returns how many rays it did.
+int setUpRaysLanes8(const GroundRowLanes& row, const Eigen::Vector3f* r, const double* angle, int n,
+                    Eigen::Vector3d* dirs, double* footprint_angle, double* t1);
 
 /// shadeHitsLanes' rays i < n - n % 8, eight at a time (ground_row_packets8.cpp; call only where
 /// Terrain::Sampler::eightLanesAvailable()), with the sampler's lodInvTexel(), lodMaxLevel() and

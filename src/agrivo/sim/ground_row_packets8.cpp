@@ -47,8 +47,8 @@ inline void loadTriples8(const double* p, D8* a, D8* b, D8* c) {
 
 }  // namespace
 
-bool setUpRaysLanes8(const GroundRowLanes& row, const Eigen::Vector3f* r, const double* angle, int n,
-                     Eigen::Vector3d* dirs, double* footprint_angle, double* t1, int* done) {
+int setUpRaysLanes8(const GroundRowLanes& row, const Eigen::Vector3f* r, const double* angle, int n,
+                    Eigen::Vector3d* dirs, double* footprint_angle, double* t1) {
   using V = Lanes<8>;
   const double* m = row.r;
   const D8 r00 = V::splat(m[0]), r01 = V::splat(m[1]), r02 = V::splat(m[2]), r10 = V::splat(m[3]),
@@ -79,8 +79,7 @@ bool setUpRaysLanes8(const GroundRowLanes& row, const Eigen::Vector3f* r, const 
     std::memcpy(footprint_angle + i, &fa, sizeof fa);
     std::memcpy(t1 + i, &te, sizeof te);
   }
-  *done = i;
-  return true;
+  return i;
 }
 
 int shadeHitsLanes8(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHit* g, const Eigen::Vector3d* dirs,
@@ -132,10 +131,9 @@ int shadeHitsLanes8(const GroundRowLanes& row, const Terrain::Sampler::SurfaceHi
 
 #else  // not x86-64
 
-bool setUpRaysLanes8(const GroundRowLanes&, const Eigen::Vector3f*, const double*, int, Eigen::Vector3d*, double*,
-                     double*, int* done) {
-  *done = 0;
-  return false;
+int setUpRaysLanes8(const GroundRowLanes&, const Eigen::Vector3f*, const double*, int, Eigen::Vector3d*, double*,
+                    double*) {
+  return 0;
 }
 
 int shadeHitsLanes8(const GroundRowLanes&, const Terrain::Sampler::SurfaceHit*, const Eigen::Vector3d*, const double*,

@@ -80,7 +80,7 @@ void latticeRowEach(std::uint64_t seed, std::int64_t a0, std::int64_t b, int cou
 
 #if defined(__x86_64__)
 
-bool latticeLanesAvailable() {
+bool noiseLanesAvailable() {
   static const bool avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
   return avx512;
 }
@@ -110,10 +110,7 @@ inline U8 mixLanes(U8 z) {
 // The first count - count % 8 values; returns how many it did.
 int latticeRowLanes(std::uint64_t seed, std::int64_t a0, std::int64_t b, int count, float* out) {
   // mix64(b + 0x632be59bd9b4e019), the same for the whole row.
-  std::uint64_t zb = static_cast<std::uint64_t>(b) + 0x632be59bd9b4e019ULL + 0x9e3779b97f4a7c15ULL;
-  zb = (zb ^ (zb >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  zb = (zb ^ (zb >> 27)) * 0x94d049bb133111ebULL;
-  zb ^= zb >> 31;
+  const U8 zb = mixLanes(U8{} + (static_cast<std::uint64_t>(b) + 0x632be59bd9b4e019ULL));
   const U8 lane = {0, 1, 2, 3, 4, 5, 6, 7};
   int a = 0;
   for (; a + 8 <= count; a += 8) {
@@ -150,12 +147,12 @@ int columnSumsLanesAvx512(const double* rows, int n, const double* w, int count,
 #pragma GCC diagnostic pop
 
 int columnSumsLanes(const double* rows, int n, const double* w, int count, float amp, float* row) {
-  return latticeLanesAvailable() ? columnSumsLanesAvx512(rows, n, w, count, amp, row) : 0;
+  return noiseLanesAvailable() ? columnSumsLanesAvx512(rows, n, w, count, amp, row) : 0;
 }
 
 #else
 
-bool latticeLanesAvailable() { return false; }
+bool noiseLanesAvailable() { return false; }
 int latticeRowLanes(std::uint64_t, std::int64_t, std::int64_t, int, float*) { return 0; }
 int columnSumsLanes(const double*, int, const double*, int, float, float*) { return 0; }
 
@@ -164,7 +161,7 @@ int columnSumsLanes(const double*, int, const double*, int, float, float*) { ret
 }  // namespace
 
 void latticeRow(std::uint64_t seed, std::int64_t a0, std::int64_t b, int count, float* out, bool lanes) {
-  const int done = lanes && latticeLanesAvailable() ? latticeRowLanes(seed, a0, b, count, out) : 0;
+  const int done = lanes && noiseLanesAvailable() ? latticeRowLanes(seed, a0, b, count, out) : 0;
   latticeRowEach(seed, a0 + done, b, count - done, out + done);
 }
 
